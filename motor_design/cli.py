@@ -1,0 +1,111 @@
+"""``design-motor spec.yaml [-o DIR]``: run the design pipeline on a spec.
+
+Exit codes: 0 done, 2 bad input or a design that cannot meet its targets (one line on
+stderr naming the field, the value and what is allowed; nothing is written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+from . import __version__
+from .output import atomic_write_bytes, atomic_write_text
+from .sizing import DesignError
+from .spec import Spec, SpecError, load_spec
+from .winding import WindingError
+
+__all__ = ["main", "write_outputs"]
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def write_outputs(res, out_dir: Path, quiet: bool = True) -> list[Path]:
+    """Write the design summary, the report, the figures and the GLB model into ``out_dir``.
+
+    Everything is computed in memory first; each file is then written atomically.
+    """
+    from .report import figures, markdown_report
+
+    meta = {
+        "generator": f"p4-hybrid-motor {__version__}",
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "spec_sha256": hashlib.sha256(res.spec_text.encode()).hexdigest(),
+    }
+    summary = {"meta": meta, **res.summary()}
+    files: dict[str, bytes] = {"design.json": json.dumps(summary, indent=2, default=_json_default).encode()}
+    figs = figures(res)
+    files.update(figs)
+    files["report.md"] = markdown_report(res, meta, list(figs)).encode()
+    if res.mesh is not None:
+        files["machine.glb"] = res.mesh.export_glb()
+    written = []
+    for name, data in files.items():
+        written.append(atomic_write_bytes(out_dir / name, data))
+    return written
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="design-motor", description=__doc__.splitlines()[0])
+    p.add_argument("spec", nargs="?", help="the design spec (YAML)")
+    p.add_argument("-o", "--output", help="output folder (default: out/<spec name>)")
+    p.add_argument("--schema", action="store_true", help="print the spec's JSON Schema and exit")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress display")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    if args.schema:
+        sys.stdout.write(json.dumps(Spec.model_json_schema(by_alias=True), indent=2) + "\n")
+        return 0
+    if not args.spec:
+        _parser().print_usage(sys.stderr)
+        sys.stderr.write("design-motor: error: give a spec file (or --schema)\n")
+        return 2
+    from .pipeline import STAGES, run_design
+
+    try:
+        spec, text = load_spec(args.spec)
+        out_dir = Path(args.output) if args.output else Path("out") / spec.name
+        if out_dir.exists() and not out_dir.is_dir():
+            raise SpecError(f"-o {out_dir}: exists and is not a folder")
+        if args.quiet:
+            res = run_design(spec, text)
+        else:
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            with Progress(
+                TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+                TimeElapsedColumn(), transient=False, console=None,
+            ) as bar:  # fmt: skip
+                task = bar.add_task("design", total=len(STAGES))
+
+                def progress(stage: str) -> None:
+                    bar.update(task, description=stage, completed=STAGES.index(stage))
+
+                res = run_design(spec, text, progress=progress)
+                bar.update(task, description="done", completed=len(STAGES))
+    except (SpecError, DesignError, WindingError) as e:
+        sys.stderr.write(f"design-motor: error: {e}\n")
+        return 2
+    files = write_outputs(res, out_dir)
+    if not args.quiet:
+        sys.stderr.write(f"wrote {len(files)} files to {out_dir}/ (report.md, design.json, machine.glb, figures)\n")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,282 @@
+"""The design report: Markdown tables and PNG figures modelled on the seed's (Figs 3.2-3.5).
+
+Functions here only read a :class:`DesignResult`; they compute nothing new.
+"""
+
+from __future__ import annotations
+
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from vehicle.cycles import cycle_statistics, load_cycle  # noqa: E402
+
+from . import seed_reference as seed  # noqa: E402
+from .geometry import cross_section  # noqa: E402
+from .requirements import hill_start_torque  # noqa: E402
+
+__all__ = ["figures", "markdown_report"]
+
+RPM = 30 / np.pi
+KMH = 3.6
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def fig_power_torque_history(res) -> bytes:
+    """Fig 3.2: traction power, motor power and torque, vehicle speed along the cycle."""
+    d, r = res.demand, res.requirements
+    i = d.ratio.tolist().index(r.ratio)
+    fig, ax = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    ax[0].plot(d.time, d.power_traction[i] / 1e3, lw=0.8, label="traction (wheels)")
+    ax[0].plot(d.time, d.power_motor[i] / 1e3, lw=0.8, label="electric motor")
+    ax[0].set_ylabel("power [kW]")
+    ax[0].legend(loc="upper left")
+    ax[1].plot(d.time, d.torque_motor[i], lw=0.8, color="C2")
+    ax[1].set_ylabel("motor torque [N m]")
+    ax[2].plot(d.time, d.speed_vehicle * KMH, lw=0.8, color="k")
+    ax[2].axhline(res.spec.duty.max_electric_speed * KMH, ls="--", color="C3", label="V_max,PE")
+    ax[2].set_ylabel("vehicle speed [km/h]")
+    ax[2].set_xlabel("time [s]")
+    ax[2].legend(loc="upper left")
+    fig.suptitle(f"{r.cycle}: motor demand at rear ratio {r.ratio:g} (seed Fig 3.2)")
+    for a in ax:
+        a.grid(alpha=0.3)
+    return _png(fig)
+
+
+def fig_power_vs_speed(res) -> bytes:
+    """Fig 3.3: motor power against vehicle speed and motor speed."""
+    d, r = res.demand, res.requirements
+    i = d.ratio.tolist().index(r.ratio)
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    pe = d.speed_vehicle <= res.spec.duty.max_electric_speed * (1 + 1e-12)
+    for a, x, lab in ((ax[0], d.speed_vehicle * KMH, "vehicle speed [km/h]"), (ax[1], d.speed_motor[i] * RPM, "motor speed [rpm]")):
+        a.scatter(x[~pe], d.power_motor[i][~pe] / 1e3, s=3, color="0.7", label="above V_max,PE")
+        a.scatter(x[pe], d.power_motor[i][pe] / 1e3, s=3, color="C0", label="pure electric")
+        a.axhline(r.peak_power / 1e3, color="C3", ls="--", label=f"peak {r.peak_power / 1e3:.1f} kW")
+        a.set_xlabel(lab)
+        a.set_ylabel("motor power [kW]")
+        a.grid(alpha=0.3)
+    ax[0].axvline(res.spec.duty.max_electric_speed * KMH, color="k", lw=0.8)
+    ax[0].legend(loc="lower right", fontsize=8)
+    fig.suptitle("(a) against vehicle speed, (b) against motor speed (seed Fig 3.3)")
+    return _png(fig)
+
+
+def fig_torque_vs_speed(res) -> bytes:
+    """Fig 3.4: motor torque against motor speed and vehicle speed for each ratio."""
+    d = res.demand
+    fig, ax = plt.subplots(2, 1, figsize=(8, 7))
+    for i, ratio in enumerate(d.ratio):
+        ax[0].scatter(d.speed_vehicle * KMH, d.torque_motor[i], s=2, label=f"ratio {ratio:g}")
+        ax[1].scatter(d.speed_motor[i] * RPM, d.torque_motor[i], s=2, label=f"ratio {ratio:g}")
+    ax[0].set_xlabel("vehicle speed [km/h]")
+    ax[1].set_xlabel("motor speed [rpm]")
+    for a in ax:
+        a.set_ylabel("motor torque [N m]")
+        a.grid(alpha=0.3)
+        a.legend(markerscale=4, fontsize=8)
+    fig.suptitle("Motor torque along the cycle (seed Fig 3.4)")
+    return _png(fig)
+
+
+def fig_hill_start(res) -> bytes:
+    """Fig 3.5: hill-start torque against the ratio for several accelerations."""
+    sp = res.spec
+    ratios = np.linspace(min(sp.duty.rear_ratio_candidates) - 2, max(sp.duty.rear_ratio_candidates) + 2, 60)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    accs = sorted({0.0, 0.5, 1.0, 2.0, 3.0, sp.duty.hill_start_acceleration * KMH})
+    for a_kmh in accs:
+        t = hill_start_torque(sp.vehicle, ratios, sp.duty.hill_start_grade, a_kmh / KMH)
+        ax.plot(ratios, t, label=f"{a_kmh:g} km/h/s", lw=2 if np.isclose(a_kmh, sp.duty.hill_start_acceleration * KMH) else 1)
+    ax.axhline(res.requirements.design_torque, color="k", ls="--", label="design torque")
+    ax.set_xlabel("rear ratio tau_em [-]")
+    ax.set_ylabel("motor torque [N m]")
+    ax.set_title(f"Hill start on {sp.duty.hill_start_grade * 100:g} % (seed Fig 3.5)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _png(fig)
+
+
+def fig_cross_section(res) -> bytes:
+    """The cross-section with the coils coloured by phase."""
+    g, lay = res.geometry, res.layout
+    xs = cross_section(g)
+    fig, ax = plt.subplots(figsize=(6, 6))
+
+    def fill(poly, **kw):
+        polys = [poly] if poly.geom_type == "Polygon" else list(poly.geoms)
+        for p in polys:
+            x, y = p.exterior.xy
+            ax.fill(np.array(x) * 1e3, np.array(y) * 1e3, **kw)
+            for hole in p.interiors:
+                hx, hy = hole.xy
+                ax.fill(np.array(hx) * 1e3, np.array(hy) * 1e3, color="white")
+
+    fill(xs.stator, color="0.65", lw=0)
+    colours = ["C3", "C2", "C0"]
+    for k in range(g.slots):
+        for side, coil in ((xs.coil_sides[k][0], k), (xs.coil_sides[(k - 1) % g.slots][1], k)):
+            fill(side, color=colours[lay.coil_phase[coil]], alpha=0.85 if lay.coil_sign[coil] > 0 else 0.45, lw=0)
+    fill(xs.rotor_core, color="0.5", lw=0)
+    fill(xs.shaft, color="0.3", lw=0)
+    for j, mag in enumerate(xs.magnets):
+        fill(mag, color="navy" if j % 2 == 0 else "steelblue", lw=0)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    phases = "".join("ABC"[i] for i in lay.coil_phase)
+    ax.set_title(f"{g.slots} slots / {g.poles} poles, coils {phases}\nD_so {2e3 * g.R_so:.1f} mm, D_ro {2e3 * g.R_ro:.1f} mm, L {1e3 * g.L:.0f} mm")
+    return _png(fig)
+
+
+def figures(res) -> dict[str, bytes]:
+    """PNG figures by file name."""
+    out = {}
+    if res.requirements is not None:
+        out["fig_3_2_demand_history.png"] = fig_power_torque_history(res)
+        out["fig_3_3_power_vs_speed.png"] = fig_power_vs_speed(res)
+        out["fig_3_4_torque_vs_speed.png"] = fig_torque_vs_speed(res)
+        out["fig_3_5_hill_start.png"] = fig_hill_start(res)
+    if res.geometry is not None:
+        out["cross_section.png"] = fig_cross_section(res)
+    return out
+
+
+def _row(*cells) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def _table(header, rows) -> list[str]:
+    return [_row(*header), _row(*["---"] * len(header)), *[_row(*r) for r in rows], ""]
+
+
+def _pct(ours, ref) -> str:
+    return f"{(ours / ref - 1) * 100:+.1f} %"
+
+
+def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
+    """A readable report of the design stages run."""
+    sp, r = res.spec, res.requirements
+    lines = [f"# Motor design report: {sp.name}", "", sp.description, ""]
+    lines += [f"- generator: {meta.get('generator', '')}", f"- spec sha256: `{meta.get('spec_sha256', '')}`",
+              f"- stages run: {', '.join(res.stages_run)}", ""]  # fmt: skip
+    lines += ["## Driving cycles (seed Table 3.1)", ""]
+    rows = []
+    for name in dict.fromkeys([sp.duty.cycle, "nedc", "wltc_seed_variant", "ftp75", "artemis"]):
+        s = cycle_statistics(load_cycle(name))
+        rows.append([name, f"{s.duration:.0f}", f"{s.distance / 1e3:.2f}", f"{s.mean_speed * KMH:.1f}",
+                     f"{s.max_speed * KMH:.1f}", f"{s.min_acceleration:.2f}", f"{s.max_acceleration:.2f}"])  # fmt: skip
+    lines += _table(["cycle", "duration s", "km", "mean km/h", "max km/h", "min m/s^2", "max m/s^2"], rows)
+    lines += ["The seed's NEDC row (10.69 km, -0.84/0.77 m/s^2) does not match the regulation cycle; "
+              "the row above is the regulation NEDC.", ""]  # fmt: skip
+    if r is not None:
+        lines += ["## Requirements (seed 3.2)", "", f"Cycle `{r.cycle}`, rolling radius {sp.vehicle.rolling_radius:.3f} m. "
+                  f"Vehicle: {sp.vehicle.notes}", ""]  # fmt: skip
+        rows = []
+        for k, ratio in enumerate(r.ratios):
+            rows.append([f"{ratio:g}", f"{r.max_speed_by_ratio[k] * RPM:.0f}",
+                         f"{seed.TABLE_3_2_MAX_SPEED.get(int(ratio), float('nan')) * RPM:.0f}",
+                         f"{r.base_speed_by_ratio[k] * RPM:.0f}",
+                         f"{seed.TABLE_3_3_BASE_SPEED.get(int(ratio), float('nan')) * RPM:.0f}",
+                         f"{r.peak_torque_cycle_by_ratio[k]:.1f}", f"{r.hill_start_torque_by_ratio[k]:.1f}"])  # fmt: skip
+        lines += _table(["ratio", "max speed rpm", "seed Tab 3.2", "base speed rpm", "seed Tab 3.3",
+                         "cycle peak torque N m", "hill-start torque N m"], rows)  # fmt: skip
+        lines += ["Seed Table 3.2 implies a rolling radius of 0.316 m, Tables 3.3 and 3.4 one of 0.300 m; "
+                  "one radius cannot reproduce both (see the notes in the example spec).", ""]  # fmt: skip
+        t34 = seed.TABLE_3_4
+        rows = [
+            ["peak power at V <= V_max,PE [kW]", f"{r.peak_power / 1e3:.1f}", f"{t34['peak_power'] / 1e3:.0f}", _pct(r.peak_power, t34["peak_power"])],
+            ["peak torque, cycle [N m]", f"{r.peak_torque_cycle:.1f}", f"{t34['peak_torque']:.0f}", _pct(r.peak_torque_cycle, t34["peak_torque"])],
+            ["peak torque, hill start [N m]", f"{r.hill_start_torque:.1f}", "", ""],
+            ["design torque [N m]", f"{r.design_torque:.1f}", f"{t34['peak_torque']:.0f}", _pct(r.design_torque, t34["peak_torque"])],
+            ["nominal power [kW]", f"{r.nominal_power / 1e3:.1f}", "10", _pct(r.nominal_power, t34["nominal_power"])],
+            ["nominal torque [N m]", f"{r.nominal_torque:.1f}", "30", _pct(r.nominal_torque, t34["nominal_torque"])],
+            ["base speed [rpm]", f"{r.base_speed * RPM:.0f}", "4244", _pct(r.base_speed, t34["base_speed"])],
+            ["max speed [rpm]", f"{r.max_speed * RPM:.0f}", "13930", _pct(r.max_speed, t34["max_speed"])],
+            [f"torque at {r.top_speed_check * KMH:.0f} km/h [N m]", f"{r.torque_at_top_speed:.1f}", "30", _pct(r.torque_at_top_speed, t34["torque_at_top_speed"])],
+            ["max acceleration, eq 3.13 [km/h/s]", f"{r.max_acceleration * KMH:.2f}", "7.3", _pct(r.max_acceleration, t34["max_acceleration"])],
+            ["0-50 km/h, torque and power limited [s]", f"{r.time_0_50:.2f}", "< 10", ""],
+        ]  # fmt: skip
+        lines += ["### Table 3.4", ""] + _table(["quantity", "this design", "seed", "difference"], rows)
+        chk = r.checks
+        lines += [f"Checks: hill start {'passes' if chk['hill_start'] else 'FAILS'} "
+                  f"({r.hill_start_torque:.1f} N m needed, {r.design_torque:.1f} N m designed); "
+                  f"0-50 km/h {'passes' if chk['acceleration_0_50'] else 'FAILS'} ({r.time_0_50:.2f} s, limit {r.time_0_50_max:g} s).", ""]  # fmt: skip
+    g0, g = res.geometry_sized, res.geometry
+    if g0 is not None:
+        lines += ["## Sizing (seed 3.4, Hanselman)", ""]
+        rows = [
+            ["rotor outer diameter D_ro [mm]", f"{2e3 * g0.R_ro:.1f}", "82 (Tab 3.8), 74 (Tab 3.9), 72 (Tab 3.14)"],
+            ["stator outer diameter D_so [mm]", f"{2e3 * g0.R_so:.1f}", "164 (Tab 3.8), 148 (Tab 3.9), 144 (Tab 3.14)"],
+            ["stack length L [mm]", f"{1e3 * g0.L:.1f}", "200"],
+            ["bore radius R_si [mm]", f"{1e3 * g0.R_si:.2f}", ""],
+            ["slot-bottom radius R_sb [mm]", f"{1e3 * g0.R_sb:.2f}", ""],
+            ["shaft radius R_ri [mm]", f"{1e3 * g0.R_ri:.2f}", ""],
+            ["back-iron width w_bi [mm]", f"{1e3 * g0.w_bi:.2f}", ""],
+            ["tooth width w_tb [mm]", f"{1e3 * g0.w_tb:.2f}", ""],
+            ["shoe depth d_1 + d_2 [mm]", f"{1e3 * (g0.d_1 + g0.d_2):.2f}", ""],
+            ["winding depth d_3 [mm]", f"{1e3 * g0.d_3:.2f}", ""],
+            ["slot area A_s [mm^2]", f"{1e6 * g0.A_s:.1f}", ""],
+            ["magnet length l_m [mm]", f"{1e3 * g0.l_m:.2f}", "2.5"],
+            ["Carter coefficient k_c", f"{g0.k_c:.4f}", ""],
+            ["magnet leakage factor k_ml", f"{g0.k_ml:.4f}", ""],
+            ["permeance coefficient P_c", f"{g0.P_c:.3f}", "5"],
+            ["air-gap flux density B_g [T]", f"{g0.B_g:.3f}", ""],
+            ["tooth / back-iron flux density [T]", f"{g0.B_tooth:.2f} / {g0.B_back_iron:.2f}", "B_max 1.6"],
+            ["winding factor k_w1 (star of slots)", f"{g0.k_w1:.4f}", "eq 3.53 gives 0"],
+            ["torque at J_max [N m]", f"{g0.torque:.2f}", "90"],
+            ["shear stress [kN/m^2]", f"{g0.shear_stress / 1e3:.1f}", "30 target"],
+        ]  # fmt: skip
+        lines += _table(["quantity", "sized", "seed"], rows)
+    if g is not None and res.parameters is not None:
+        e, lay = res.parameters, res.layout
+        lines += ["## Winding and electrical parameters (seed 3.5.3)", ""]
+        lines += [f"Layout (star of slots, tooth coils): coils `{''.join('ABC'[i] for i in lay.coil_phase)}` with "
+                  f"polarity `{' '.join('+' if s > 0 else '-' for s in lay.coil_sign)}`, k_w1 = {float(lay.winding_factor()):.4f}.", ""]  # fmt: skip
+        if sp.motor.optimise_magnet_length:
+            lines += [f"Magnet length for psi_m / L_d = i_max (eq 3.88): l_m = {1e3 * g.l_m:.3f} mm "
+                      f"(from {1e3 * g0.l_m:.2f} mm); B_g = {g.B_g:.3f} T, teeth {g.B_tooth:.2f} T, "
+                      f"back iron {g.B_back_iron:.2f} T, torque at J_max {g.torque:.1f} N m.", ""]  # fmt: skip
+        lines += [f"Turns per coil: the base-speed rule gives N_exact = {res.turns_exact:.3f}, so N = {res.turns_rule}; "
+                  f"{'the spec fixes' if sp.motor.turns_per_coil else 'used'} N = {e.turns_per_coil}. "
+                  f"Base speed at i_max with N = {e.turns_per_coil}: {e.base_speed * RPM:.0f} rpm "
+                  f"(target {r.base_speed * RPM:.0f} rpm); at the continuous current {e.base_speed_continuous * RPM:.0f} rpm.", ""]  # fmt: skip
+        t10, t14 = seed.TABLE_3_10, seed.TABLE_3_14
+        ind = e.inductance
+        rows = [
+            ["psi_m [mWb]", f"{e.psi_m * 1e3:.2f}", f"{t10['psi_m'] * 1e3:.2f} (Tab 3.10)"],
+            ["L_d = L_q [uH]", f"{e.L_d * 1e6:.2f}", f"{t10['L_d'] * 1e6:.2f} (Tab 3.10 x 3/2)"],
+            ["  air gap, fundamental [uH]", f"{ind.air_gap_fundamental * 1e6:.2f}", ""],
+            ["  air gap, harmonic leakage [uH]", f"{ind.air_gap_harmonic * 1e6:.2f}", ""],
+            ["  slot and tooth-tip leakage [uH]", f"{ind.slot * 1e6:.2f}", ""],
+            ["  end winding [uH]", f"{ind.end_winding * 1e6:.3f}", ""],
+            [f"R_s at {e.resistance_temperature_C:g} degC [mOhm]", f"{e.R_s * 1e3:.3f}", f"{t14['R_ph'] * 1e3:.2f} (Tab 3.14)"],
+            ["end-turn length per end [mm]", f"{e.end_turn_length * 1e3:.1f}", ""],
+            ["i_max peak / rms [A]", f"{e.i_max:.0f} / {e.i_max / np.sqrt(2):.0f}", f"{seed.PEAK_CURRENT_TRANSIENT:.0f} / 779 (Tab 3.14)"],
+            ["i_cont peak / rms [A]", f"{e.i_cont:.0f} / {e.i_cont / np.sqrt(2):.0f}", "355 / 251 (Tab 3.14)"],
+            ["characteristic current psi_m/L_d [A]", f"{e.characteristic_current:.0f}", ""],
+            ["peak phase voltage [V]", f"{e.V_max:.2f}", f"{sp.supply.modulation} modulation, V_DC {sp.supply.dc_voltage:g} V"],
+        ]  # fmt: skip
+        lines += _table(["quantity", "this design", "seed"], rows)
+    if res.mesh is not None:
+        rows = [[p.name, f"{p.mass:.2f}", f"{p.inertia_axis * 1e4:.2f}"] for p in res.mesh.parts]
+        rows.append(["**total (active parts)**", f"**{res.mesh.mass:.2f}**", ""])
+        lines += ["## Masses and inertia (trimesh)", ""] + _table(["part", "mass kg", "J about axis 1e-4 kg m^2"], rows)
+        lines += [f"Rotor inertia J_em = {res.mesh.rotor_inertia:.5f} kg m^2 (the requirements assumed "
+                  f"{sp.vehicle.motor_inertia:.5f}). Seed Table 3.14 gives 26 kg from Motor-CAD, which also counts "
+                  f"the housing, bearings and end caps that are not modelled here: {res.mesh.mass:.1f} kg of "
+                  f"active parts is {_pct(res.mesh.mass, 26.0)} against it.", ""]  # fmt: skip
+    if figure_names:
+        lines += ["## Figures", ""] + [f"![{n}]({n})" for n in figure_names] + [""]
+    return "\n".join(lines)

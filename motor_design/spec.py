@@ -1,0 +1,351 @@
+"""The design spec: a YAML file validated into typed objects.
+
+Keys carry their units (``air_gap_mm``, ``max_electric_speed_kmh``); the validated objects
+hold SI values under the unit-free names (``spec.motor.air_gap`` is in metres), so physics
+code never sees a unit suffix. Unknown keys are rejected with the list of expected ones.
+``Spec.model_json_schema(by_alias=True)`` is the JSON Schema (``design-motor --schema``).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    PlainSerializer,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from vehicle.cycles import available_cycles
+
+from .materials import CONDUCTORS, MAGNETS, STEELS, Conductor, Magnet, Steel
+from .winding import WindingError, winding_layout
+
+__all__ = ["Spec", "SpecError", "load_spec", "parse_spec", "format_validation_error"]
+
+
+class SpecError(ValueError):
+    """Bad input: the message is one line naming the field, the value and what is allowed."""
+
+
+def _unit(scale: float):
+    """Annotated metadata: the spec value is multiplied by ``scale`` to give SI."""
+    return (
+        AfterValidator(lambda v: v * scale),
+        PlainSerializer(lambda v: v / scale, return_type=float),
+    )
+
+
+Millimetre = Annotated[float, *_unit(1e-3)]
+KmPerHour = Annotated[float, *_unit(1 / 3.6)]
+KmhPerSecond = Annotated[float, *_unit(1 / 3.6)]
+Percent = Annotated[float, *_unit(1e-2)]
+AmperePerMm2 = Annotated[float, *_unit(1e6)]
+KiloPascal = Annotated[float, *_unit(1e3)]
+LitrePerMinute = Annotated[float, *_unit(1e-3 / 60)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+class VehicleSpec(_Model):
+    """The vehicle seen by the rear motor (seed 2.2 and 3.2)."""
+
+    notes: str = Field("", description="Where the numbers come from.")
+    mass: float = Field(alias="mass_kg", gt=0, le=10000, description="Test mass [kg].")
+    road_load_f0: float = Field(alias="road_load_f0_N", ge=0, description="Coast-down f0 [N] (seed eq 2.9).")
+    road_load_f1: float = Field(alias="road_load_f1_N_per_mps", ge=0, description="Coast-down f1 [N/(m/s)].")
+    road_load_f2: float = Field(alias="road_load_f2_N_per_mps2", ge=0, description="Coast-down f2 [N/(m/s)^2].")
+    rolling_radius: float = Field(alias="rolling_radius_m", gt=0.1, lt=1.0, description="Tyre rolling radius [m].")
+    wheel_inertia: float = Field(alias="wheel_inertia_kg_m2", ge=0, description="All four wheels together [kg m^2].")
+    motor_inertia: float = Field(
+        alias="motor_inertia_estimate_kg_m2",
+        ge=0,
+        description="Rotor inertia assumed for the requirements, before the motor exists [kg m^2].",
+    )
+    rear_transmission_efficiency: float = Field(gt=0, le=1, description="Motor-to-wheel efficiency eta_t [-].")
+
+
+class DutySpec(_Model):
+    """What the motor must do (seed 3.2)."""
+
+    cycle: str = Field("wltc_seed_variant", description="Cycle name or path to a time_s,speed_kmh CSV.")
+    rear_ratio_candidates: list[Annotated[float, Field(gt=0)]] = Field(min_length=1)
+    rear_ratio: float = Field(gt=0, description="Selected motor-to-wheel ratio tau_em.")
+    max_electric_speed: KmPerHour = Field(alias="max_electric_speed_kmh", gt=0, le=200)
+    hill_start_grade: Percent = Field(alias="hill_start_grade_percent", ge=0, lt=100)
+    hill_start_acceleration: KmhPerSecond = Field(alias="hill_start_acceleration_kmh_s", ge=0, le=30)
+    top_speed_check: KmPerHour = Field(
+        alias="top_speed_check_kmh", gt=0, le=300, description="Speed of the torque-at-max-speed check."
+    )
+    time_0_50_max: float = Field(alias="time_0_50_max_s", gt=0, description="Longest allowed 0-50 km/h time.")
+    nominal_power_fraction: float = Field(1 / 3, gt=0, le=1, description="Nominal / peak power (seed: 1/3).")
+
+    @field_validator("cycle")
+    @classmethod
+    def _known_cycle(cls, v: str) -> str:
+        if v in available_cycles() or (v.lower().endswith(".csv") and Path(v).exists()):
+            return v
+        raise ValueError(f"unknown cycle {v!r}; allowed: {', '.join(available_cycles())} or an existing .csv path")
+
+
+class MagnetSpec(_Model):
+    name: str = "custom magnet"
+    remanence_T: float = Field(gt=0, le=2)
+    recoil_permeability: float = Field(ge=1, le=2)
+    density_kg_m3: float = Field(gt=0)
+    temp_coeff_Br_percent_per_K: float = Field(le=0)
+    coercivity_intrinsic_kA_m: float = Field(gt=0)
+    temp_coeff_HcJ_percent_per_K: float = Field(le=0)
+    resistivity_uOhm_m: float = Field(gt=0)
+    source: str = Field(min_length=1)
+
+    def material(self) -> Magnet:
+        return Magnet(
+            self.name, self.remanence_T, self.recoil_permeability, self.density_kg_m3,
+            self.temp_coeff_Br_percent_per_K / 100, self.coercivity_intrinsic_kA_m * 1e3,
+            self.temp_coeff_HcJ_percent_per_K / 100, self.resistivity_uOhm_m * 1e-6, self.source,
+        )  # fmt: skip
+
+
+def _named(registry: dict, kind: str):
+    def check(v):
+        if isinstance(v, str) and v not in registry:
+            raise ValueError(f"unknown {kind} {v!r}; allowed: {', '.join(sorted(registry))} or an inline table")
+        return v
+
+    return check
+
+
+class MotorSpec(_Model):
+    """The motor family and the sizing choices (seed Tables 3.5 and 3.7)."""
+
+    topology: Literal["spm"] = Field(description="Surface-mounted PM machine (the only family sized here).")
+    poles: int = Field(ge=2, le=64)
+    slots: int = Field(ge=3, le=144)
+    phases: Literal[3] = 3
+    magnet: Annotated[str | MagnetSpec, AfterValidator(_named(MAGNETS, "magnet"))] = "NdFeB-seed"
+    steel: Annotated[str, AfterValidator(_named(STEELS, "steel"))] = "M400-50A"
+    conductor: Annotated[str, AfterValidator(_named(CONDUCTORS, "conductor"))] = "copper"
+    current_density_peak: AmperePerMm2 = Field(alias="current_density_peak_A_mm2", gt=0, le=60)
+    current_density_continuous: AmperePerMm2 = Field(alias="current_density_continuous_A_mm2", gt=0, le=60)
+    stack_length: Millimetre | None = Field(None, alias="stack_length_mm", gt=0, le=2000)
+    length_to_diameter: float | None = Field(None, gt=0, le=10, description="L / D_ro, instead of a length.")
+    shear_stress: KiloPascal | None = Field(
+        None, alias="shear_stress_kN_m2", gt=0, le=200, description="Air-gap shear stress sigma (seed eq 3.15)."
+    )
+    rotor_to_stator_radius_ratio: float = Field(gt=0, lt=1, description="R_ro / R_so.")
+    air_gap: Millimetre = Field(alias="air_gap_mm", gt=0, le=20)
+    magnet_fraction: float = Field(gt=0, lt=1, description="alpha_m = tau_m / tau_p.")
+    packing_factor: float = Field(gt=0, lt=1, description="Conductor packing factor k_cp.")
+    stacking_factor: float = Field(gt=0, le=1, description="Lamination stacking factor k_st.")
+    slot_opening: Millimetre = Field(alias="slot_opening_mm", gt=0, le=50)
+    shoe_depth_fraction: float = Field(ge=0, lt=1, description="alpha_sd: shoe depth / tooth width (eq 3.42).")
+    permeance_coefficient: float = Field(gt=0, le=50, description="PC; sets the initial magnet length l_m = PC g.")
+    design_torque: float | None = Field(
+        None, alias="design_torque_Nm", gt=0, description="Sizing torque; default: the derived peak torque."
+    )
+    turns_per_coil: int | None = Field(None, ge=1, le=1000, description="Fix N instead of choosing it.")
+    optimise_magnet_length: bool = Field(True, description="Lengthen l_m until psi_m / L_d = i_max (eq 3.88).")
+    resistance_temperature_C: float = Field(20.0, ge=-40, le=250, description="Copper temperature of R_s [degC].")
+
+    @model_validator(mode="after")
+    def _check(self):
+        given = [n for n in ("stack_length", "length_to_diameter", "shear_stress") if getattr(self, n) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "give exactly one of stack_length_mm, length_to_diameter, shear_stress_kN_m2 "
+                f"(got {len(given)}: {', '.join(given) or 'none'})"
+            )
+        if self.current_density_continuous > self.current_density_peak:
+            raise ValueError(
+                f"current_density_continuous_A_mm2 = {self.current_density_continuous / 1e6:g} must not "
+                f"exceed current_density_peak_A_mm2 = {self.current_density_peak / 1e6:g}"
+            )
+        try:
+            winding_layout(self.slots, self.poles, self.phases, coil_pitch=1)
+        except WindingError as e:
+            raise ValueError(f"slots/poles: {e}") from None
+        if self.slots >= self.poles * self.phases:
+            raise ValueError(
+                f"slots = {self.slots}, poles = {self.poles}: the sizing assumes tooth-coil windings; "
+                "allowed: fewer than one slot per pole per phase (slots < poles x phases)"
+            )
+        return self
+
+    def magnet_material(self) -> Magnet:
+        return MAGNETS[self.magnet] if isinstance(self.magnet, str) else self.magnet.material()
+
+    def steel_material(self) -> Steel:
+        return STEELS[self.steel]
+
+    def conductor_material(self) -> Conductor:
+        return CONDUCTORS[self.conductor]
+
+
+class SupplySpec(_Model):
+    dc_voltage: float = Field(alias="dc_voltage_V", gt=0, le=1500)
+    modulation: Literal["seed", "sine", "svpwm"] = Field(
+        description=(
+            "Peak phase voltage available: 'sine' V_DC/2, 'svpwm' V_DC/sqrt(3), 'seed' the "
+            "seed's (V_DC/2)/sqrt(3/2) (eq 3.69 applied to its power-invariant dq vector)."
+        )
+    )
+
+    @property
+    def phase_voltage_peak(self) -> float:
+        """Largest peak phase voltage [V] in the amplitude-invariant frame."""
+        return phase_voltage_peak(self.dc_voltage, self.modulation)
+
+
+def phase_voltage_peak(dc_voltage: float, modulation: str) -> float:
+    """Largest peak phase voltage [V] for a DC link and a modulation (seed-guide erratum 7)."""
+    return {
+        "sine": dc_voltage / 2,
+        "svpwm": dc_voltage / math.sqrt(3),
+        "seed": dc_voltage / 2 / math.sqrt(1.5),
+    }[modulation]
+
+
+class CoolingSpec(_Model):
+    """Cooling and temperature limits (seed Tables 3.11 and 3.12)."""
+
+    coolant_inlet_C: float = Field(ge=-40, le=150)
+    coolant_flow: LitrePerMinute = Field(alias="coolant_flow_l_min", gt=0, le=500)
+    ambient_air_C: float = Field(ge=-40, le=150)
+    winding_limit_C: float = Field(gt=0, le=300)
+    magnet_limit_C: float = Field(gt=0, le=300)
+
+    @model_validator(mode="after")
+    def _limits_above_inlet(self):
+        for name in ("winding_limit_C", "magnet_limit_C"):
+            if getattr(self, name) <= max(self.coolant_inlet_C, self.ambient_air_C):
+                raise ValueError(
+                    f"{name} = {getattr(self, name):g} must be above the coolant inlet "
+                    f"({self.coolant_inlet_C:g}) and the ambient air ({self.ambient_air_C:g})"
+                )
+        return self
+
+
+class Spec(_Model):
+    """A complete design spec."""
+
+    name: str = Field(min_length=1)
+    description: str = ""
+    vehicle: VehicleSpec
+    duty: DutySpec
+    motor: MotorSpec
+    supply: SupplySpec
+    cooling: CoolingSpec
+
+    @model_validator(mode="after")
+    def _ratio_in_candidates(self):
+        if self.duty.rear_ratio not in self.duty.rear_ratio_candidates:
+            raise ValueError(
+                f"duty.rear_ratio = {self.duty.rear_ratio:g} must be one of rear_ratio_candidates "
+                f"{self.duty.rear_ratio_candidates}"
+            )
+        return self
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    """The pydantic model class found by following ``loc`` (aliases) from ``model``."""
+    for key in loc:
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return None
+        field = next((f for n, f in model.model_fields.items() if (f.alias or n) == key), None)
+        if field is None:
+            return None
+        ann = field.annotation
+        candidates = [ann, *getattr(ann, "__args__", ())]
+        model = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
+    return model
+
+
+def _keys(model: type[BaseModel]) -> list[str]:
+    return [f.alias or n for n, f in model.model_fields.items()]
+
+
+def format_validation_error(exc: ValidationError, root: type[BaseModel] = None) -> str:
+    """One line for the first error: the field, the value, what is allowed."""
+    root = root or Spec
+    errors = exc.errors(include_url=False)
+    e = errors[0]
+    loc = tuple(x for x in e["loc"] if not (isinstance(x, str) and x in ("str", "MagnetSpec")))
+    where = ".".join(str(x) for x in loc) or "spec"
+    kind = e["type"]
+    if kind == "extra_forbidden":
+        parent = _model_at(root, loc[:-1]) or root
+        msg = f"{where}: unknown key; expected one of: {', '.join(_keys(parent))}"
+    elif kind == "missing":
+        msg = f"{where}: missing required key"
+    else:
+        text = e["msg"].removeprefix("Value error, ")
+        if kind.startswith(("greater", "less", "too_", "literal", "int_", "float_", "bool_", "string_", "list_", "dict_")) or "input" in e and not isinstance(e["input"], dict):
+            value = e.get("input")
+            msg = f"{where} = {value!r}: {text}"
+        else:
+            msg = f"{where}: {text}"
+    if len(errors) > 1:
+        msg += f" (and {len(errors) - 1} more error{'s' if len(errors) > 2 else ''})"
+    return msg
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A YAML loader that rejects duplicate keys (PyYAML silently keeps the last one)."""
+
+
+def _construct_mapping(loader, node, deep=False):
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise SpecError(f"{key}: duplicate key at line {key_node.start_mark.line + 1}")
+        seen[key] = True
+    return yaml.SafeLoader.construct_mapping(loader, node, deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def parse_spec(text: str, where: str = "spec") -> Spec:
+    """Validate YAML text into a :class:`Spec`; raise :class:`SpecError` on bad input."""
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        line = f" at line {mark.line + 1}" if mark else ""
+        raise SpecError(f"{where}: not valid YAML{line}: {getattr(e, 'problem', e)}") from None
+    if not isinstance(data, dict):
+        raise SpecError(f"{where}: the spec must be a mapping of sections, got {type(data).__name__}")
+    try:
+        return Spec.model_validate(data)
+    except ValidationError as e:
+        raise SpecError(format_validation_error(e)) from None
+
+
+def load_spec(path: str | Path) -> tuple[Spec, str]:
+    """Read and validate a spec file; returns the spec and its text."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise SpecError(f"{path}: cannot read the spec ({e.strerror})") from None
+    return parse_spec(text, str(path)), text
+
+
+def spec_to_dict(spec: Spec) -> dict[str, Any]:
+    """The spec as it would be written in YAML (keys with units)."""
+    return spec.model_dump(by_alias=True, mode="json")

@@ -8,6 +8,7 @@ code never sees a unit suffix. Unknown keys are rejected with the list of expect
 
 from __future__ import annotations
 
+import difflib
 import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -281,14 +282,18 @@ def _keys(model: type[BaseModel]) -> list[str]:
 def format_validation_error(exc: ValidationError, root: type[BaseModel] = None) -> str:
     """One line for the first error: the field, the value, what is allowed."""
     root = root or Spec
-    errors = exc.errors(include_url=False)
+    # an unknown key is usually a misspelt one, which also makes a key missing: say it first
+    errors = sorted(exc.errors(include_url=False), key=lambda e: e["type"] != "extra_forbidden")
     e = errors[0]
     loc = tuple(x for x in e["loc"] if not (isinstance(x, str) and x in ("str", "MagnetSpec")))
     where = ".".join(str(x) for x in loc) or "spec"
     kind = e["type"]
     if kind == "extra_forbidden":
         parent = _model_at(root, loc[:-1]) or root
-        msg = f"{where}: unknown key; expected one of: {', '.join(_keys(parent))}"
+        keys = _keys(parent)
+        close = difflib.get_close_matches(str(loc[-1]), keys, n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        msg = f"{where}: unknown key{hint}; expected one of: {', '.join(keys)}"
     elif kind == "missing":
         msg = f"{where}: missing required key"
     else:

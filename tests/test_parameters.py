@@ -1,0 +1,152 @@
+"""Electrical parameters (seed 3.5.3) against Tables 3.10 and 3.14 and exact identities."""
+
+import numpy as np
+import pytest
+
+from motor_design import seed_reference as seed
+from motor_design.geometry import build_meshes
+from motor_design.parameters import (
+    base_speed,
+    current_limit,
+    electrical_parameters,
+    inductance_parts,
+    magnet_flux_linkage,
+    optimise_magnet_length,
+    phase_resistance,
+    voltage_at,
+)
+from motor_design.sizing import machine_geometry, sizing_inputs_from_spec
+from motor_design.spec import phase_voltage_peak
+
+RPM = np.pi / 30
+
+
+@pytest.fixture(scope="module")
+def table_3_14(seed_spec):
+    """The seed's final machine: D_so 144 mm, D_ro 72 mm, L 200 mm, the Table 3.7
+    parameters, magnet lengthened for eq 3.88 as the seed does."""
+    inp = sizing_inputs_from_spec(seed_spec.motor)
+    g0 = machine_geometry(inp, 0.036)
+    inp, g = optimise_magnet_length(inp, g0, inp.layout)
+    return inp, g0, g
+
+
+def _params(spec, inp, g, turns):
+    m = spec.motor
+    return electrical_parameters(
+        g, inp.layout, turns, m.conductor_material(), inp.magnet.recoil_permeability,
+        m.current_density_peak, m.current_density_continuous, spec.supply.phase_voltage_peak,
+        20.0, 4244 * RPM,
+    )  # fmt: skip
+
+
+def test_phase_resistance_of_table_3_14(seed_spec, table_3_14):
+    """R_ph = 0.87 mOhm with N = 2 (Table 3.14). We get 0.894 mOhm at 20 degC (+2.7 %);
+    the seed states no temperature; the 15 % bound covers the end-turn model (a half circle
+    around the tooth, 57 mm per end, where the seed's figure is not given)."""
+    inp, _, g = table_3_14
+    e = _params(seed_spec, inp, g, 2)
+    assert e.R_s == pytest.approx(seed.TABLE_3_14["R_ph"], rel=0.15)
+
+
+def test_current_of_table_3_14(seed_spec, table_3_14):
+    """779 A rms at 20 A/mm^2 and 251 A rms continuous (Table 3.14): the slot area of the
+    calibrated alpha_sd gives 791 A and 237 A at 6 A/mm^2 (the seed's 251 A corresponds to
+    6.4 A/mm^2). 3 % and 7 % bounds: what alpha_sd = 0.1 reproduces."""
+    inp, _, g = table_3_14
+    e = _params(seed_spec, inp, g, 2)
+    assert e.i_max / np.sqrt(2) == pytest.approx(779.0, rel=0.03)
+    assert e.i_cont / np.sqrt(2) == pytest.approx(251.0, rel=0.07)
+
+
+def test_flux_linkage_and_inductance_against_table_3_10(seed_spec, table_3_14):
+    """Table 3.10 (COMSOL, converted to amplitude-invariant: L' = 3/2 L): psi_m 28.1 mWb,
+    L_d = L_q = 25.5 uH. The analytical values are 17 % (psi_m) and 16 % (L) higher: the
+    linear magnetic circuit ignores the saturation of 1.7 T teeth that the FEM model sees,
+    and the end winding is outside a 2D FEM model. 20 % bounds them; the ratio of the two,
+    which sets the field-weakening behaviour, is i_max by construction in both."""
+    inp, _, g = table_3_14
+    e = _params(seed_spec, inp, g, 2)
+    assert e.psi_m == pytest.approx(seed.TABLE_3_10["psi_m"], rel=0.20)
+    assert e.L_d == pytest.approx(seed.TABLE_3_10["L_d"], rel=0.20)
+    assert e.L_d == e.L_q  # SPM
+
+
+def test_magnet_length_optimum_eq_3_88(seed_spec, table_3_14):
+    """psi_m / L_d = i_max after the magnet is lengthened, for any N."""
+    inp, g0, g = table_3_14
+    assert g.l_m > g0.l_m
+    assert g.A_s == g0.A_s and g.w_tb == g0.w_tb  # the stator is kept (seed Fig 3.21)
+    for n in (1, 2, 5):
+        e = _params(seed_spec, inp, g, n)
+        assert e.characteristic_current == pytest.approx(e.i_max, rel=1e-9)
+
+
+def test_seed_base_speed_from_table_3_10():
+    """An independent check of the voltage limit: the seed's own Table 3.10 machine with
+    i_max = sqrt(2) 779 A and the seed's voltage, (48/2)/sqrt(3/2) = 19.6 V peak, reaches the
+    limit at 2350 rpm (Table 3.14 'base speed at transient mode') when R_s is neglected as
+    in the seed's eq 3.73 (1 %: the seed rounds). With its 0.87 mOhm (eq 3.71) the base speed
+    is 3.4 % lower: the resistive drop is 1 V of 19.6 V."""
+    args = (2, seed.PEAK_CURRENT_TRANSIENT, phase_voltage_peak(48, "seed"))
+    L, psi = seed.TABLE_3_10["L_q"], seed.TABLE_3_10["psi_m"]
+    assert base_speed(*args, 0.0, L, psi) / RPM == pytest.approx(2350, rel=0.01)
+    assert base_speed(*args, 0.87e-3, L, psi) / RPM == pytest.approx(2272, rel=1e-3)
+
+
+def test_base_speed_is_on_the_voltage_limit():
+    for R in (0.0, 1e-3, 0.05):
+        w = base_speed(3, 150.0, 200.0, R, 3e-4, 0.08)
+        assert voltage_at(3 * w, 0.0, 150.0, R, 3e-4, 3e-4, 0.08) == pytest.approx(200.0, rel=1e-12)
+
+
+def test_turns_scale_every_voltage_term_linearly(seed_spec, table_3_14):
+    """psi ~ N, L ~ N^2, R ~ N^2, i_max ~ 1/N: the voltage at (0, i_max) is N times that of
+    one turn, so N_exact puts the base speed exactly on target and integer N moves it by
+    N_exact / N."""
+    inp, _, g = table_3_14
+    one = _params(seed_spec, inp, g, 1)
+    for n in (2, 3, 7):
+        e = _params(seed_spec, inp, g, n)
+        v1 = voltage_at(2 * 3000 * RPM, 0.0, one.i_max, one.R_s, one.L_d, one.L_q, one.psi_m)
+        vn = voltage_at(2 * 3000 * RPM, 0.0, e.i_max, e.R_s, e.L_d, e.L_q, e.psi_m)
+        assert vn == pytest.approx(n * v1, rel=1e-12)
+    v = voltage_at(2 * 4244 * RPM, 0.0, one.i_max / one.turns_exact, one.R_s * one.turns_exact**2,
+                   one.L_d * one.turns_exact**2, one.L_q * one.turns_exact**2, one.psi_m * one.turns_exact)  # fmt: skip
+    assert v == pytest.approx(seed_spec.supply.phase_voltage_peak, rel=1e-12)
+
+
+def test_resistance_agrees_with_the_copper_of_the_mesh(seed_spec, table_3_14):
+    """R = rho l^2 / V for a conductor of length l and volume V: the phase's copper volume
+    from the trimesh coils (a third of the coils, times k_cp) and the turn length 2 (L +
+    l_et) give an independent R. Within 5 %: eq 3.44 overstates the drawn slot by 2.5 %
+    (parallel-tooth approximation) and the end turns are drawn with the coil-side width at
+    mid-slot."""
+    inp, _, g = table_3_14
+    m = seed_spec.motor
+    e = _params(seed_spec, inp, g, 2)
+    mesh = build_meshes(g, inp.magnet, m.steel_material(), m.conductor_material())
+    v_cu = mesh.meshes["coils"].volume * g.packing_factor / 3
+    length = e.turns_series * 2 * (g.L + e.end_turn_length)
+    assert m.conductor_material().resistivity(20.0) * length**2 / v_cu == pytest.approx(e.R_s, rel=0.05)
+
+
+def test_inductance_parts_scale_and_are_positive(seed_spec, table_3_14):
+    inp, _, g = table_3_14
+    a = inductance_parts(g, inp.layout, 1, 1.05)
+    b = inductance_parts(g, inp.layout, 3, 1.05)
+    for name in ("air_gap_fundamental", "air_gap_harmonic", "slot", "end_winding"):
+        assert getattr(a, name) > 0
+        assert getattr(b, name) == pytest.approx(9 * getattr(a, name), rel=1e-12)
+    # 6 slots / 4 poles: harmonic leakage is (pi^2/6)(8/9) - 1 of the fundamental
+    assert a.air_gap_harmonic / a.air_gap_fundamental == pytest.approx(np.pi**2 / 6 * 8 / 9 - 1, rel=1e-12)
+
+
+def test_resistance_temperature_and_current_limit(seed_spec, table_3_14):
+    inp, _, g = table_3_14
+    cu = seed_spec.motor.conductor_material()
+    r20 = phase_resistance(g, inp.layout, 2, cu, 20.0)
+    r120 = phase_resistance(g, inp.layout, 2, cu, 120.0)
+    assert r120 / r20 == pytest.approx(1 + 0.00393 * 100, rel=1e-12)
+    assert current_limit(g, 2, 20e6) * 2 * 2 == pytest.approx(np.sqrt(2) * 20e6 * 0.4 * g.A_s, rel=1e-12)
+    assert magnet_flux_linkage(g, 4) == pytest.approx(2 * magnet_flux_linkage(g, 2), rel=1e-12)

@@ -1,0 +1,163 @@
+"""The spec and the command line: bad input of every class, the schema, round trips."""
+
+import json
+import subprocess
+import sys
+
+import jsonschema
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from motor_design.cli import main
+from motor_design.spec import Spec, SpecError, parse_spec, spec_to_dict
+
+from .conftest import EXAMPLES, ROOT
+
+
+def _mutate(text: str, section: str, key: str, value=None, delete=False, rename=None) -> str:
+    data = yaml.safe_load(text)
+    target = data[section] if section else data
+    if delete:
+        del target[key]
+    elif rename:
+        target[rename] = target.pop(key)
+    else:
+        target[key] = value
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+BAD = [
+    # (id, mutation, text expected in the one-line message)
+    ("missing", dict(section="motor", key="air_gap_mm", delete=True), "motor.air_gap_mm: missing"),
+    ("unknown", dict(section="motor", key="air_gap_mm", rename="air_gap"), "motor.air_gap: unknown key (did you mean air_gap_mm?); expected one of: topology, poles"),
+    ("wrong type", dict(section="motor", key="poles", value="four"), "motor.poles = 'four'"),
+    ("negative", dict(section="motor", key="air_gap_mm", value=-0.5), "motor.air_gap_mm = -0.5: Input should be greater than 0"),
+    ("magnet fraction", dict(section="motor", key="magnet_fraction", value=1.0), "motor.magnet_fraction = 1.0: Input should be less than 1"),
+    ("radius ratio", dict(section="motor", key="rotor_to_stator_radius_ratio", value=1.2), "motor.rotor_to_stator_radius_ratio = 1.2"),
+    ("unbalanced", dict(section="motor", key="slots", value=8), "slots = 8, poles = 4: no balanced 3-phase winding"),
+    ("not tooth coils", dict(section="motor", key="slots", value=36), "slots = 36, poles = 4: the sizing assumes tooth-coil"),
+    ("cycle", dict(section="duty", key="cycle", value="wltp"), "duty.cycle = 'wltp': unknown cycle"),
+    ("ratio", dict(section="duty", key="rear_ratio", value=9), "duty.rear_ratio = 9 must be one of rear_ratio_candidates"),
+    ("limit", dict(section="cooling", key="magnet_limit_C", value=40), "magnet_limit_C = 40 must be above the coolant inlet"),
+    ("modulation", dict(section="supply", key="modulation", value="pwm"), "supply.modulation = 'pwm'"),
+    ("top-level", dict(section=None, key="colour", value="red"), "colour: unknown key; expected one of: name, description, vehicle"),
+    ("continuous J", dict(section="motor", key="current_density_continuous_A_mm2", value=30), "current_density_continuous_A_mm2 = 30 must not exceed"),
+]
+
+
+def _run_cli(tmp_path, text):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(text)
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "motor_design.cli", str(spec), "-o", str(out), "-q"],
+        capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    return proc, out
+
+
+@pytest.mark.parametrize("case", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_one_line_exit_2_no_output(tmp_path, seed_spec_text, case):
+    _, mutation, expected = case
+    proc, out = _run_cli(tmp_path, _mutate(seed_spec_text, **mutation))
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert expected in lines[0]
+    assert not out.exists()
+
+
+def test_design_that_cannot_reach_its_torque(tmp_path, seed_spec_text):
+    proc, out = _run_cli(tmp_path, _mutate(seed_spec_text, "motor", "design_torque_Nm", 1e9))
+    assert proc.returncode == 2
+    assert "design_torque_Nm = 1e+09: no rotor radius up to 1 m reaches it" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("name: a\nname: b\n", "name: duplicate key at line 2"),
+        ("name: [unclosed\n", "not valid YAML"),
+        ("- 1\n- 2\n", "must be a mapping"),
+    ],
+)
+def test_bad_yaml(text, expected):
+    with pytest.raises(SpecError, match=expected):
+        parse_spec(text)
+
+
+def test_exactly_one_length_rule(seed_spec_text):
+    with pytest.raises(SpecError, match="give exactly one of stack_length_mm, length_to_diameter, shear_stress_kN_m2"):
+        parse_spec(_mutate(seed_spec_text, "motor", "length_to_diameter", 2.0))
+
+
+def test_missing_spec_file_exit_2(tmp_path, capsys):
+    assert main([str(tmp_path / "nope.yaml"), "-q"]) == 2
+    assert "cannot read the spec" in capsys.readouterr().err
+
+
+def test_schema_validates_the_examples(capsys):
+    assert main(["--schema"]) == 0
+    schema = json.loads(capsys.readouterr().out)
+    for path in EXAMPLES.glob("*.yaml"):
+        jsonschema.validate(yaml.safe_load(path.read_text()), schema)
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({"name": "x", "bogus": 1}, schema)
+
+
+def test_si_inside_units_outside(seed_spec):
+    assert seed_spec.motor.air_gap == pytest.approx(0.5e-3)
+    assert seed_spec.duty.max_electric_speed == pytest.approx(40 / 3.6)
+    assert seed_spec.motor.current_density_peak == pytest.approx(20e6)
+    assert seed_spec.cooling.coolant_flow == pytest.approx(30e-3 / 60)
+    assert spec_to_dict(seed_spec)["motor"]["air_gap_mm"] == pytest.approx(0.5)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    gap=st.floats(0.2, 2.0),
+    alpha=st.floats(0.5, 0.95),
+    kcp=st.floats(0.2, 0.7),
+    speed=st.floats(10, 80),
+    flow=st.floats(1, 100),
+)
+def test_spec_round_trip(seed_spec_text, gap, alpha, kcp, speed, flow):
+    """spec -> YAML (keys with units) -> spec is the identity."""
+    data = yaml.safe_load(seed_spec_text)
+    data["motor"].update(air_gap_mm=gap, magnet_fraction=alpha, packing_factor=kcp)
+    data["duty"]["max_electric_speed_kmh"] = speed
+    data["cooling"]["coolant_flow_l_min"] = flow
+    spec = Spec.model_validate(data)
+    again = parse_spec(yaml.safe_dump(spec_to_dict(spec)))
+    assert again == spec
+
+
+@pytest.mark.parametrize("example", sorted(p.name for p in EXAMPLES.glob("*.yaml")))
+def test_examples_run_end_to_end(tmp_path, example):
+    proc = subprocess.run(
+        [sys.executable, "-m", "motor_design.cli", str(EXAMPLES / example), "-o", str(tmp_path), "-q"],
+        capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"design.json", "report.md", "machine.glb", "cross_section.png", "fig_3_2_demand_history.png"} <= names
+    assert not [n for n in names if n.startswith(".")]  # no temporary files left
+    summary = json.loads((tmp_path / "design.json").read_text())
+    assert summary["stages"] == ["requirements", "sizing", "winding", "geometry"]
+    assert summary["meta"]["spec_sha256"]
+    report = (tmp_path / "report.md").read_text()
+    assert "26 kg" in report and "Table 3.4" in report
+
+
+def test_readme_commands_and_ci_agree():
+    """CI runs the README's test command; the README's first command runs a shipped spec."""
+    readme = (ROOT / "README.md").read_text().splitlines()
+    block = readme[readme.index("```sh") + 1 : readme.index("```sh") + 3]
+    assert "design-motor examples/" in block[0]
+    assert (ROOT / block[0].split("design-motor ")[1].split()[0]).exists()
+    assert "pytest" in block[1]
+    assert "README.md" in (ROOT / ".ci" / "run").read_text()

@@ -20,16 +20,24 @@ source, in the amplitude-invariant dq frame (peak phase quantities; seed-guide e
 * phase resistance: seed eq 3.94 with the end-turn length of a tooth coil,
   l_et = pi/2 (w_tb + w_c) per end (a half circle around the tooth at the coil-side centre).
 
-The number of turns per coil N is chosen so that the voltage limit at the base speed passes
-through (i_d, i_q) = (0, i_max): every voltage term grows linearly with N (psi ~ N,
-L ~ N^2, R ~ N^2, i_max ~ 1/N), so N_exact is a ratio and the integer is its floor (the
-base speed is then at least the target). The magnet length is then set for the optimum of
+The number of turns per coil N (with a parallel paths) is chosen so that the voltage limit at
+the base speed passes through (i_d, i_q) = (0, i_max): every voltage term grows linearly
+with n = N / a (psi ~ n, L ~ n^2, R ~ n^2, i_max ~ 1/n), so n_exact is a ratio and N / a
+is the largest ratio not above it (the base speed is then at least the target, unless even
+N = 1 on the most paths is too many, which the result reports).
+
+Modelling choices worth knowing: the tooth-tip leakage uses the magnetic gap g + l_m/mu_r
+(the magnet is a gap to the armature field); with the mechanical gap instead L_s would be
+about 12 % lower for the seed machine. psi_m takes the fundamental of a flat-top field over
+the magnet arc (seed eq 3.23), where eq 3.32 spreads the gap flux over (1 + alpha_m)/2 of
+the pole: 0.9 % apart for alpha_m = 0.9. The magnet length is then set for the optimum of
 eq 3.88, psi_m / L_d = i_max, which does not depend on N.
 """
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from math import gcd
 
 import numpy as np
 from scipy.optimize import brentq
@@ -120,7 +128,9 @@ def inductance_parts(geom: Geometry, layout: WindingLayout, turns_per_coil: floa
     l_et = end_turn_length(geom)
     r_e = l_et / np.pi
     a = np.sqrt(geom.A_s / 2 / np.pi)
-    L_end_coil = MU_0 * turns_per_coil**2 * r_e * max(np.log(8 * r_e / a) - 2.0, 0.0)
+    # uniform current in a round bundle of radius a (Grover's ring, thin-ring limit: r/a is
+    # only 2-3 here, but the term is under 1 % of L_s)
+    L_end_coil = MU_0 * turns_per_coil**2 * r_e * max(np.log(8 * r_e / a) - 1.75, 0.0)
     return InductanceParts(
         air_gap_fundamental=float(L_m1),
         air_gap_harmonic=float(L_gap - L_m1),
@@ -173,7 +183,8 @@ class ElectricalParameters:
 
     pole_pairs: int
     turns_per_coil: int
-    turns_series: int  # per phase
+    parallel_paths: int
+    turns_series: float  # per phase: turns_per_coil x coils per phase / parallel paths
     psi_m: float  # Wb
     L_d: float  # H
     L_q: float  # H
@@ -186,7 +197,8 @@ class ElectricalParameters:
     characteristic_current: float  # psi_m / L_d [A]
     base_speed: float  # rad/s mech, at i_max
     base_speed_continuous: float  # rad/s mech, at i_cont
-    turns_exact: float  # N that puts the base speed exactly on target
+    turns_exact: float  # N / a that puts the base speed exactly on target
+    torque_dq_peak: float  # N m, 3/2 p psi_m i_max (MTPA of the SPM at the peak current)
     inductance: InductanceParts
 
     def to_dict(self) -> dict:
@@ -206,24 +218,32 @@ def electrical_parameters(
     V_max: float,
     temperature_C: float,
     target_base_speed: float = float("nan"),
+    parallel_paths: int = 1,
 ) -> ElectricalParameters:
-    """All electrical parameters for a given number of turns per coil."""
+    """All electrical parameters for N turns per coil and a parallel paths.
+
+    With a paths each phase is N c / a series turns carrying the full phase current, so
+    every formula takes the effective turns per coil n = N / a (psi ~ n, L ~ n^2, R ~ n^2,
+    i_max ~ 1/n).
+    """
     p = geom.poles // 2
-    n_series = turns_per_coil * layout.coils_per_phase
+    n = turns_per_coil / parallel_paths
+    n_series = n * layout.coils_per_phase
     psi = magnet_flux_linkage(geom, n_series)
-    parts = inductance_parts(geom, layout, turns_per_coil, recoil_permeability)
+    parts = inductance_parts(geom, layout, n, recoil_permeability)
     L_s = parts.total
-    R = phase_resistance(geom, layout, turns_per_coil, conductor, temperature_C)
-    i_max = current_limit(geom, turns_per_coil, current_density_peak)
-    i_cont = current_limit(geom, turns_per_coil, current_density_continuous)
+    R = phase_resistance(geom, layout, n, conductor, temperature_C)
+    i_max = current_limit(geom, n, current_density_peak)
+    i_cont = current_limit(geom, n, current_density_continuous)
     n_exact = float("nan")
     if np.isfinite(target_base_speed):
-        v_per_turn = voltage_at(p * target_base_speed, 0.0, i_max, R, L_s, L_s, psi) / turns_per_coil
+        v_per_turn = voltage_at(p * target_base_speed, 0.0, i_max, R, L_s, L_s, psi) / n
         n_exact = V_max / v_per_turn
     return ElectricalParameters(
         pole_pairs=p,
         turns_per_coil=int(turns_per_coil),
-        turns_series=int(n_series),
+        parallel_paths=int(parallel_paths),
+        turns_series=float(n_series),
         psi_m=float(psi),
         L_d=float(L_s),
         L_q=float(L_s),
@@ -237,13 +257,26 @@ def electrical_parameters(
         base_speed=base_speed(p, i_max, V_max, R, L_s, psi),
         base_speed_continuous=base_speed(p, i_cont, V_max, R, L_s, psi),
         turns_exact=float(n_exact),
+        torque_dq_peak=float(1.5 * p * psi * i_max),
         inductance=parts,
     )
 
 
-def turns_for_base_speed(n_exact: float) -> int:
-    """Largest whole number of turns not above ``n_exact`` (at least one)."""
-    return max(1, int(np.floor(n_exact + 1e-9)))
+def turns_for_base_speed(n_exact: float, layout: WindingLayout) -> tuple[int, int]:
+    """Turns per coil N and parallel paths a with the largest N / a not above ``n_exact``.
+
+    a runs over the divisors of gcd(slots, pole pairs), the number of identical winding
+    sections. If even N = 1 with the most paths exceeds ``n_exact`` the base speed falls
+    short of its target; that choice (1, a_max) is returned and the caller says so.
+    """
+    t = gcd(layout.slots, layout.pole_pairs)
+    paths = [a for a in range(1, t + 1) if t % a == 0]
+    best = None
+    for a in paths:
+        N = int(np.floor(n_exact * a + 1e-9))
+        if N >= 1 and (best is None or N / a > best[0] / best[1] + 1e-12):
+            best = (N, a)
+    return best if best is not None else (1, paths[-1])
 
 
 def optimise_magnet_length(inp: SizingInputs, geom: Geometry, layout: WindingLayout):

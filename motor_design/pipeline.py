@@ -38,15 +38,16 @@ class DesignResult:
     geometry_sized: Geometry | None = None  # as root-found (initial magnet length)
     geometry: Geometry | None = None  # final, after the magnet-length optimum
     layout: WindingLayout | None = None
-    turns_rule: int | None = None  # what the base-speed rule chooses
+    turns_rule: tuple | None = None  # (N, a) the base-speed rule chooses
     turns_exact: float | None = None
     parameters: ElectricalParameters | None = None
     mesh: MachineMesh | None = None
     stages_run: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
 
     def summary(self) -> dict:
         """A JSON-serialisable summary (SI units)."""
-        out: dict = {"name": self.spec.name, "stages": list(self.stages_run), "units": "SI"}
+        out: dict = {"name": self.spec.name, "stages": list(self.stages_run), "units": "SI", "warnings": list(self.warnings)}
         if self.requirements:
             out["requirements"] = self.requirements.to_dict()
             out["requirements"]["checks"] = self.requirements.checks
@@ -125,9 +126,24 @@ def run_design(
     )
     one = electrical_parameters(geom, res.layout, 1, **args)
     res.turns_exact = one.turns_exact
-    res.turns_rule = turns_for_base_speed(one.turns_exact)
-    turns = m.turns_per_coil if m.turns_per_coil is not None else res.turns_rule
-    res.parameters = electrical_parameters(geom, res.layout, turns, **args)
+    res.turns_rule = turns_for_base_speed(one.turns_exact, res.layout)
+    if m.turns_per_coil is not None:
+        turns, paths = m.turns_per_coil, m.parallel_paths or 1
+    else:
+        turns, paths = res.turns_rule
+    res.parameters = electrical_parameters(geom, res.layout, turns, parallel_paths=paths, **args)
+    e = res.parameters
+    if e.base_speed < res.requirements.base_speed * (1 - 1e-9):
+        res.warnings.append(
+            f"base speed {e.base_speed * 30 / np.pi:.0f} rpm with N = {turns}, a = {paths} is below the target "
+            f"{res.requirements.base_speed * 30 / np.pi:.0f} rpm (the rule would take N/a <= {one.turns_exact:.3f})"
+        )
+    b_max = res.sizing_inputs.steel.max_flux_density
+    if max(geom.B_tooth, geom.B_back_iron) > 1.02 * b_max:
+        res.warnings.append(
+            f"after lengthening the magnet the teeth carry {geom.B_tooth:.2f} T and the back iron "
+            f"{geom.B_back_iron:.2f} T, above B_max = {b_max:g} T: the linear magnetic circuit overstates psi_m"
+        )
     if done("winding"):
         return res
 

@@ -171,6 +171,8 @@ def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
     lines = [f"# Motor design report: {sp.name}", "", sp.description, ""]
     lines += [f"- generator: {meta.get('generator', '')}", f"- spec sha256: `{meta.get('spec_sha256', '')}`",
               f"- stages run: {', '.join(res.stages_run)}", ""]  # fmt: skip
+    if res.warnings:
+        lines += ["**Warnings**", ""] + [f"- {w}" for w in res.warnings] + [""]
     lines += ["## Driving cycles (seed Table 3.1)", ""]
     rows = []
     for name in dict.fromkeys([sp.duty.cycle, "nedc", "wltc_seed_variant", "ftp75", "artemis"]):
@@ -248,10 +250,17 @@ def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
             lines += [f"Magnet length for psi_m / L_d = i_max (eq 3.88): l_m = {1e3 * g.l_m:.3f} mm "
                       f"(from {1e3 * g0.l_m:.2f} mm); B_g = {g.B_g:.3f} T, teeth {g.B_tooth:.2f} T, "
                       f"back iron {g.B_back_iron:.2f} T, torque at J_max {g.torque:.1f} N m.", ""]  # fmt: skip
-        lines += [f"Turns per coil: the base-speed rule gives N_exact = {res.turns_exact:.3f}, so N = {res.turns_rule}; "
-                  f"{'the spec fixes' if sp.motor.turns_per_coil else 'used'} N = {e.turns_per_coil}. "
-                  f"Base speed at i_max with N = {e.turns_per_coil}: {e.base_speed * RPM:.0f} rpm "
+        n_rule, a_rule = res.turns_rule
+        fixed = sp.motor.turns_per_coil is not None
+        lines += [f"Turns: the base-speed rule gives N/a = {res.turns_exact:.3f} exactly, so N = {n_rule} turns per coil "
+                  f"on a = {a_rule} parallel path(s); {'the spec fixes' if fixed else 'used:'} N = {e.turns_per_coil}, "
+                  f"a = {e.parallel_paths}. Base speed at i_max: {e.base_speed * RPM:.0f} rpm "
                   f"(target {r.base_speed * RPM:.0f} rpm); at the continuous current {e.base_speed_continuous * RPM:.0f} rpm.", ""]  # fmt: skip
+        lines += [f"Torque at J_max: {g.torque:.1f} N m by the sizing equation ({sp.motor.sizing_torque_model}), "
+                  f"{e.torque_dq_peak:.1f} N m by the dq model (3/2 p psi_m i_max). Eq 3.52 takes the flat-top B_g at "
+                  f"R_ro where the dq torque takes its fundamental at R_si: the ratio is (4/pi) sin(alpha_m pi/2) "
+                  f"R_si/R_ro = {4 / np.pi * np.sin(g.alpha_m * np.pi / 2) * g.R_si / g.R_ro:.3f} for the flux of the "
+                  "same magnets, which is why the seed found Hanselman's sizing conservative against FEM (Fig 3.10).", ""]  # fmt: skip
         t10, t14 = seed.TABLE_3_10, seed.TABLE_3_14
         ind = e.inductance
         rows = [

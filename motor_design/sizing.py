@@ -51,6 +51,7 @@ class SizingInputs:
     stack_length: float | None = None  # m
     length_to_diameter: float | None = None
     shear_stress: float | None = None  # Pa
+    torque_model: str = "hanselman"  # key of TORQUE_MODELS
 
     @property
     def layout(self) -> WindingLayout:
@@ -77,7 +78,25 @@ def sizing_inputs_from_spec(motor) -> SizingInputs:
         stack_length=motor.stack_length,
         length_to_diameter=motor.length_to_diameter,
         shear_stress=motor.shear_stress,
+        torque_model=motor.sizing_torque_model,
     )
+
+
+def torque_hanselman(k_w1, B_g, L, R_ro, R_si, alpha_m, slots, poles, phases, I_s):
+    """Seed eq 3.52: T = 3/2 N_m k_w B_g L N_spp I_s R_ro (flat-top B_g at R_ro)."""
+    return 1.5 * poles * k_w1 * B_g * L * (slots / poles / phases) * I_s * R_ro
+
+
+def torque_fundamental(k_w1, B_g, L, R_ro, R_si, alpha_m, slots, poles, phases, I_s):
+    """The dq torque 3/2 p psi_m i_max of the same machine: eq 3.52 with the fundamental
+    B_1 = (4/pi) B_g sin(alpha_m pi/2) at the bore R_si instead of B_g at R_ro. Larger than
+    eq 3.52 by (4/pi) sin(alpha_m pi/2) R_si/R_ro (1.27 for the seed machine), which is why
+    the seed finds Hanselman's procedure conservative against FEM (its Fig 3.10)."""
+    B_1 = 4 / np.pi * B_g * np.sin(alpha_m * np.pi / 2)
+    return 1.5 * poles * k_w1 * B_1 * L * (slots / poles / phases) * I_s * R_si
+
+
+TORQUE_MODELS = {"hanselman": torque_hanselman, "fundamental": torque_fundamental}
 
 
 @dataclass(frozen=True)
@@ -193,8 +212,8 @@ def machine_geometry(inp: SizingInputs, R_ro: float, L: float | None = None, sta
     layout = inp.layout
     k_w1 = float(layout.winding_factor())
     I_s = np.sqrt(2) * inp.current_density * inp.packing_factor * A_s  # eq 3.50
-    # eq 3.52 with k_d k_p replaced by the layout's k_w1
-    torque = 1.5 * inp.poles * k_w1 * B_g * L * N_spp * I_s * R_ro
+    # eq 3.52 (or the fundamental variant) with k_d k_p replaced by the layout's k_w1
+    torque = TORQUE_MODELS[inp.torque_model](k_w1, B_g, L, R_ro, R_si, a_m, inp.slots, inp.poles, inp.phases, I_s)
     return Geometry(
         poles=inp.poles, slots=inp.slots, phases=inp.phases,
         R_ro=R_ro, R_ri=R_ri, R_si=R_si, R_sb=R_sb, R_so=R_so, L=L, g=g, l_m=l_m,

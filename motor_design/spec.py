@@ -137,8 +137,12 @@ class MotorSpec(_Model):
     magnet: Annotated[str | MagnetSpec, AfterValidator(_named(MAGNETS, "magnet"))] = "NdFeB-seed"
     steel: Annotated[str, AfterValidator(_named(STEELS, "steel"))] = "M400-50A"
     conductor: Annotated[str, AfterValidator(_named(CONDUCTORS, "conductor"))] = "copper"
-    current_density_peak: AmperePerMm2 = Field(alias="current_density_peak_A_mm2", gt=0, le=60)
-    current_density_continuous: AmperePerMm2 = Field(alias="current_density_continuous_A_mm2", gt=0, le=60)
+    current_density_peak: AmperePerMm2 = Field(
+        alias="current_density_peak_A_mm2", gt=0, le=60, description="rms current density of the peak (transient) rating."
+    )
+    current_density_continuous: AmperePerMm2 = Field(
+        alias="current_density_continuous_A_mm2", gt=0, le=60, description="rms current density of the continuous rating."
+    )
     stack_length: Millimetre | None = Field(None, alias="stack_length_mm", gt=0, le=2000)
     length_to_diameter: float | None = Field(None, gt=0, le=10, description="L / D_ro, instead of a length.")
     shear_stress: KiloPascal | None = Field(
@@ -155,7 +159,14 @@ class MotorSpec(_Model):
     design_torque: float | None = Field(
         None, alias="design_torque_Nm", gt=0, description="Sizing torque; default: the derived peak torque."
     )
+    sizing_torque_model: Literal["hanselman", "fundamental"] = Field(
+        "hanselman",
+        description="Torque equation of the sizing: seed eq 3.52 ('hanselman') or the dq fundamental ('fundamental').",
+    )
     turns_per_coil: int | None = Field(None, ge=1, le=1000, description="Fix N instead of choosing it.")
+    parallel_paths: int | None = Field(
+        None, ge=1, le=64, description="Parallel paths a (a divisor of gcd(slots, pole pairs)); default 1 when N is fixed."
+    )
     optimise_magnet_length: bool = Field(True, description="Lengthen l_m until psi_m / L_d = i_max (eq 3.88).")
     resistance_temperature_C: float = Field(20.0, ge=-40, le=250, description="Copper temperature of R_s [degC].")
 
@@ -176,10 +187,16 @@ class MotorSpec(_Model):
             winding_layout(self.slots, self.poles, self.phases, coil_pitch=1)
         except WindingError as e:
             raise ValueError(f"slots/poles: {e}") from None
-        if self.slots >= self.poles * self.phases:
+        t = math.gcd(self.slots, self.poles // 2)
+        if self.parallel_paths is not None and t % self.parallel_paths:
+            raise ValueError(
+                f"parallel_paths = {self.parallel_paths}: allowed values divide gcd(slots, pole pairs) = {t}"
+            )
+        q = self.slots / (self.poles * self.phases)
+        if not 0.25 - 1e-12 <= q <= 0.5 + 1e-12:
             raise ValueError(
                 f"slots = {self.slots}, poles = {self.poles}: the sizing assumes tooth-coil windings; "
-                "allowed: fewer than one slot per pole per phase (slots < poles x phases)"
+                f"allowed: 1/4 <= slots / (poles x phases) <= 1/2 (here {q:.3g})"
             )
         return self
 

@@ -93,7 +93,7 @@ class WindingLayout:
         theta = 2 * np.pi * np.arange(self.slots) / self.slots
         c = self.slot_conductors()[:, 0]
         emf = np.abs(np.exp(-1j * np.outer(nu, theta)) @ c)
-        kw = emf / np.abs(c).sum()
+        kw = emf / (2 * self.coils_per_phase)  # coil sides of the phase, cancelling ones included
         return kw if np.ndim(harmonic) else kw[0]
 
     def phase_emf_phasors(self) -> np.ndarray:

@@ -150,3 +150,29 @@ def test_resistance_temperature_and_current_limit(seed_spec, table_3_14):
     assert r120 / r20 == pytest.approx(1 + 0.00393 * 100, rel=1e-12)
     assert current_limit(g, 2, 20e6) * 2 * 2 == pytest.approx(np.sqrt(2) * 20e6 * 0.4 * g.A_s, rel=1e-12)
     assert magnet_flux_linkage(g, 4) == pytest.approx(2 * magnet_flux_linkage(g, 2), rel=1e-12)
+
+
+def test_turns_and_parallel_paths_rule():
+    """N / a is the largest ratio not above n_exact, a dividing gcd(slots, p) (2 for 6/4)."""
+    from motor_design.parameters import turns_for_base_speed
+    from motor_design.winding import winding_layout
+
+    w64, w1210 = winding_layout(6, 4), winding_layout(12, 10)
+    assert turns_for_base_speed(0.892, w64) == (1, 2)
+    assert turns_for_base_speed(2.7, w64) == (5, 2)
+    assert turns_for_base_speed(3.0, w64) == (3, 1)
+    assert turns_for_base_speed(6.637, w1210) == (6, 1)  # gcd(12, 5) = 1: one path only
+    assert turns_for_base_speed(0.3, w64) == (1, 2)  # cannot reach: the most paths, flagged by the pipeline
+
+
+def test_parallel_paths_scale_like_fewer_turns(seed_spec, table_3_14):
+    """N = 2 on a = 2 paths is electrically N = 1 on one path."""
+    inp, _, g = table_3_14
+    a = _params(seed_spec, inp, g, 1)
+    m = seed_spec.motor
+    b = electrical_parameters(
+        g, inp.layout, 2, m.conductor_material(), inp.magnet.recoil_permeability, m.current_density_peak,
+        m.current_density_continuous, seed_spec.supply.phase_voltage_peak, 20.0, 4244 * RPM, parallel_paths=2,
+    )  # fmt: skip
+    for name in ("psi_m", "L_d", "R_s", "i_max", "base_speed", "turns_series"):
+        assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-12)

@@ -38,6 +38,7 @@ BAD = [
     ("radius ratio", dict(section="motor", key="rotor_to_stator_radius_ratio", value=1.2), "motor.rotor_to_stator_radius_ratio = 1.2"),
     ("unbalanced", dict(section="motor", key="slots", value=8), "slots = 8, poles = 4: no balanced 3-phase winding"),
     ("not tooth coils", dict(section="motor", key="slots", value=36), "slots = 36, poles = 4: the sizing assumes tooth-coil"),
+    ("too few slots", dict(section="motor", key="poles", value=16), "slots = 6, poles = 16: the sizing assumes tooth-coil"),
     ("cycle", dict(section="duty", key="cycle", value="wltp"), "duty.cycle = 'wltp': unknown cycle"),
     ("ratio", dict(section="duty", key="rear_ratio", value=9), "duty.rear_ratio = 9 must be one of rear_ratio_candidates"),
     ("limit", dict(section="cooling", key="magnet_limit_C", value=40), "magnet_limit_C = 40 must be above the coolant inlet"),

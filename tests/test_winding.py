@@ -109,3 +109,19 @@ def test_harmonic_leakage_of_6_slots_4_poles():
     N_ph, p, kw = w.coils_per_phase, 2, float(w.winding_factor())
     L_1 = 1.5 * (2 / np.pi) * 2 * (kw * N_ph) ** 2 / p**2  # same units: mu_0 R L / g_e = 1, D = 2
     assert L_gap / L_1 == pytest.approx(np.pi**2 / 6 * 8 / 9, rel=1e-12)
+
+
+@pytest.mark.parametrize("slots, poles, kw", [(9, 16, 0.3284), (12, 22, 0.25), (24, 46, 0.125)])
+def test_regression_winding_factor_with_cancelling_coil_sides(slots, poles, kw):
+    """Regression: the factor was divided by the net conductors of the phase, so where two
+    coil sides of one phase cancel in a slot it came out too high (9s/16p gave 0.492). It
+    is divided by the number of coil sides: the coil-by-coil phasor sum |sum s_k E_k| /
+    (2 n_coils), computed here independently."""
+    w = winding_layout(slots, poles)
+    p = poles // 2
+    theta = 2 * np.pi * np.arange(slots) / slots
+    coil = np.exp(-1j * p * theta) - np.exp(-1j * p * np.roll(theta, -w.coil_pitch))
+    a = w.coil_phase == 0
+    expect = np.abs((w.coil_sign[a] * coil[a]).sum()) / (2 * a.sum())
+    assert float(w.winding_factor()) == pytest.approx(expect, rel=1e-12)
+    assert float(w.winding_factor()) == pytest.approx(kw, abs=6e-4)

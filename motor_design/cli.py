@@ -14,9 +14,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from . import __version__
-from .output import atomic_write_bytes, atomic_write_text
+from maps.atomic import atomic_write_bytes
 from .sizing import DesignError
-from .spec import Spec, SpecError, load_spec
+from .spec import SpecError, load_spec, schema
 from .winding import WindingError
 
 __all__ = ["main", "write_outputs"]
@@ -52,6 +52,10 @@ def write_outputs(res, out_dir: Path, quiet: bool = True) -> list[Path]:
     if res.mesh is not None:
         files["machine.glb"] = res.mesh.export_glb()
     written = []
+    if res.maps is not None:
+        from maps.io import write_map_file
+
+        written.append(write_map_file(out_dir / "maps.h5", res.maps, res.spec_text, meta["generator"]))
     for name, data in files.items():
         written.append(atomic_write_bytes(out_dir / name, data))
     return written
@@ -69,13 +73,13 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.schema:
-        sys.stdout.write(json.dumps(Spec.model_json_schema(by_alias=True), indent=2) + "\n")
+        sys.stdout.write(json.dumps(schema(), indent=2) + "\n")
         return 0
     if not args.spec:
         _parser().print_usage(sys.stderr)
         sys.stderr.write("design-motor: error: give a spec file (or --schema)\n")
         return 2
-    from .pipeline import STAGES, run_design
+    from .pipeline import MACHINE_STAGES, STAGES, run_design
 
     try:
         spec, text = load_spec(args.spec)
@@ -91,19 +95,20 @@ def main(argv: list[str] | None = None) -> int:
                 TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                 TimeElapsedColumn(), transient=False, console=None,
             ) as bar:  # fmt: skip
-                task = bar.add_task("design", total=len(STAGES))
+                stages = MACHINE_STAGES if hasattr(spec, "machine") else STAGES
+                task = bar.add_task("design", total=len(stages))
 
                 def progress(stage: str) -> None:
-                    bar.update(task, description=stage, completed=STAGES.index(stage))
+                    bar.update(task, description=stage, completed=stages.index(stage))
 
                 res = run_design(spec, text, progress=progress)
-                bar.update(task, description="done", completed=len(STAGES))
+                bar.update(task, description="done", completed=len(stages))
     except (SpecError, DesignError, WindingError) as e:
         sys.stderr.write(f"design-motor: error: {e}\n")
         return 2
     files = write_outputs(res, out_dir)
     if not args.quiet:
-        sys.stderr.write(f"wrote {len(files)} files to {out_dir}/ (report.md, design.json, machine.glb, figures)\n")
+        sys.stderr.write(f"wrote {len(files)} files to {out_dir}/ (report.md, design.json, maps.h5, figures)\n")
     return 0
 
 

@@ -42,6 +42,7 @@ __all__ = [
     "envelope",
     "operating_points",
     "mtpa_current",
+    "base_speed",
     "voltage_ellipse",
     "characteristic_current",
 ]
@@ -106,6 +107,18 @@ def mtpa_current(m: DQMachine, current):
     return i_d, np.sqrt(np.maximum(current**2 - i_d**2, 0.0))
 
 
+def base_speed(m: DQMachine, current=None) -> float:
+    """Mechanical speed [rad/s] where the MTPA point of ``current`` (default ``i_max``)
+    reaches the voltage limit: |v(w)|^2 = V_max^2 is a quadratic in w (eq 3.71)."""
+    i_d, i_q = mtpa_current(m, m.i_max if current is None else current)
+    a = (m.L_q * i_q) ** 2 + (m.L_d * i_d + m.psi_m) ** 2
+    b = 2 * (-m.R_s * i_d * m.L_q * i_q + m.R_s * i_q * (m.L_d * i_d + m.psi_m))
+    c = m.R_s**2 * (i_d**2 + i_q**2) - m.V_max**2
+    if c >= 0:
+        return 0.0
+    return float((-b + np.sqrt(b * b - 4 * a * c)) / (2 * a) / m.pole_pairs)
+
+
 def voltage_ellipse(m: DQMachine, speed_mech: float, n: int = 361):
     """The voltage limit |v| = V_max in the current plane at ``speed_mech`` [rad/s] (eq
     3.71 with R_s): i = Z^-1 (V (cos t, sin t) - (0, w psi_m)), Z = [[R, -w L_q], [w L_d, R]]."""
@@ -145,16 +158,22 @@ def _model(par):
 
 
 def _newton(residual, x0, *args, steps=NEWTON_STEPS):
-    """Unrolled Newton steps on ``residual(x, *args)``; returns x and the final residual norm."""
+    """Unrolled Newton steps on ``residual(x, *args)``; returns x and the final residual norm.
+
+    The residual may also use symbols of the enclosing kernel (the machine parameters);
+    they are collected and passed through, so the result is one symbolic expression.
+    """
     xs = ca.SX.sym("x", x0.shape[0])
     ps = [ca.SX.sym(f"a{k}", a.shape[0]) for k, a in enumerate(args)]
     g = residual(xs, *ps)
-    step = ca.Function("step", [xs, *ps], [xs - ca.solve(ca.jacobian(g, xs), g)])
-    res = ca.Function("res", [xs, *ps], [ca.norm_inf(g)])
+    own = {v.name() for v in ca.symvar(ca.vertcat(xs, *ps))}
+    free = [v for v in ca.symvar(g) if v.name() not in own]
+    step = ca.Function("step", [xs, *ps, *free], [xs - ca.solve(ca.jacobian(g, xs), g)])
+    res = ca.Function("res", [xs, *ps, *free], [ca.norm_inf(g)])
     x = x0
     for _ in range(steps):
-        x = step(x, *args)
-    return x, res(x, *args)
+        x = step(x, *args, *free)
+    return x, res(x, *args, *free)
 
 
 @lru_cache(maxsize=1)
@@ -190,13 +209,25 @@ def _operating_kernel() -> ca.Function:
             (M["torque"](x[0], x[1]) - M["iron_torque"](x[0], x[1], a[0]) - a[1]) / a[2],
         )
 
-    flux_max = V / ca.fmax(w, 1e-9)
+    # guess: the exact solution of an isotropic machine with R_s (a quadratic in i_d at the
+    # i_q of the torque), the root nearer the MTPA side
+    R = M["R"]
     iq0 = T / (1.5 * M["pp"] * psi)
-    disc = flux_max**2 - (Lq * iq0) ** 2
-    id0 = (-psi + ca.sqrt(ca.fmax(disc, 0))) / Ld
+    qa = R**2 + (w * Ld) ** 2
+    qb = -2 * R * w * Lq * iq0 + 2 * w * Ld * (R * iq0 + w * psi)
+    qc = (w * Lq * iq0) ** 2 + (R * iq0 + w * psi) ** 2 - V**2
+    disc = qb**2 - 4 * qa * qc
+    id0 = (-qb + ca.sqrt(ca.fmax(disc, 0))) / (2 * qa)
     x2, res2 = _newton(r_fw, ca.vertcat(id0, iq0), *args)
     id2, iq2 = x2[0], x2[1]
-    mode2 = (res2 < TOL) * (disc > 0) * (id2 <= id1 + 1e-9 * I)
+    # on the minimum-current branch the voltage rises along the torque curve towards MTPA
+    xs = ca.SX.sym("xs", 2)
+    vd_s, vq_s = M["voltage"](xs[0], xs[1], w)
+    g_s = vd_s**2 + vq_s**2
+    t_s = M["torque"](xs[0], xs[1]) - M["iron_torque"](xs[0], xs[1], wm)
+    slope = ca.gradient(g_s, xs[0]) - ca.gradient(g_s, xs[1]) * ca.gradient(t_s, xs[0]) / ca.gradient(t_s, xs[1])
+    branch = ca.Function("branch", [xs, wm, par], [slope])(x2, wm, par)
+    mode2 = (res2 < TOL) * (branch > 0) * (id2 <= id1 + 1e-9 * I)
 
     i_d = ca.if_else(mode1, id1, id2)
     i_q = ca.if_else(mode1, iq1, iq2)

@@ -140,8 +140,56 @@ def fig_cross_section(res) -> bytes:
     return _png(fig)
 
 
+def fig_circle_diagram(res) -> bytes:
+    """Fig 3.22: current circles, voltage ellipses (with R_s) at several speeds, torque
+    curves, the MTPA locus and the peak envelope's trajectory coloured by mode."""
+    from .field_weakening import base_speed, envelope, mtpa_current, voltage_ellipse
+
+    m, mp = res.machine, res.maps
+    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    t = np.linspace(0, 2 * np.pi, 361)
+    i_cont = m.i_max * mp.current_density_continuous / mp.current_density_peak
+    for i, ls, lab in ((m.i_max, "-", "peak"), (i_cont, "--", "continuous")):
+        ax.plot(i * np.cos(t), i * np.sin(t), "k", ls=ls, lw=1.2, label=f"current limit, {lab}")
+    w_b = base_speed(m)
+    speeds = [w for w in (w_b, 1.5 * w_b, 2.5 * w_b, 4 * w_b, m.speed_max) if w <= m.speed_max * (1 + 1e-9)]
+    cmap = plt.get_cmap("plasma")
+    for k, w in enumerate(speeds):
+        x, y = voltage_ellipse(m, w)
+        ax.plot(x, y, color=cmap(k / max(len(speeds), 1)), lw=1, label=f"voltage limit {w * RPM:.0f} rpm")
+    lim = 1.35 * m.i_max
+    i_d = np.linspace(-lim, lim, 400)
+    for T in np.linspace(0.25, 1.0, 4) * np.nanmax(mp.envelope["torque_max"]):
+        den = 1.5 * m.pole_pairs * (m.psi_m + (m.L_d - m.L_q) * i_d)
+        i_q = np.where(den > 0, T / np.where(den > 0, den, 1), np.nan)
+        ax.plot(i_d, i_q, color="0.6", lw=0.6)
+        ax.plot(i_d, -i_q, color="0.6", lw=0.6)
+    cur = np.linspace(0, m.i_max, 50)
+    md, mq = mtpa_current(m, cur)
+    ax.plot(md, mq, "g", lw=1.5, label="MTPA")
+    sp = np.linspace(0, m.speed_max, 300)
+    env = envelope(m, sp)
+    for mode, colour, name in ((1, "C0", "mode I"), (2, "C1", "mode II"), (3, "C3", "mode III")):
+        sel = env.mode == mode
+        if sel.any():
+            ax.plot(env.i_d[sel], env.i_q[sel], "o", ms=2.5, color=colour, label=f"envelope, {name}")
+    ax.plot(-m.psi_m / m.L_d, 0, "kx", ms=8, label="C = -psi_m / L_d")
+    ax.set_xlim(-lim, 0.35 * lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect("equal")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("i_d [A peak]")
+    ax.set_ylabel("i_q [A peak]")
+    ax.set_title("Circle diagram (seed Fig 3.22), amplitude-invariant, R_s included")
+    ax.legend(fontsize=7, loc="lower left")
+    return _png(fig)
+
+
 def figures(res) -> dict[str, bytes]:
     """PNG figures by file name."""
+    from maps.plots import map_figures
+
     out = {}
     if res.requirements is not None:
         out["fig_3_2_demand_history.png"] = fig_power_torque_history(res)
@@ -150,6 +198,9 @@ def figures(res) -> dict[str, bytes]:
         out["fig_3_5_hill_start.png"] = fig_hill_start(res)
     if res.geometry is not None:
         out["cross_section.png"] = fig_cross_section(res)
+    if res.maps is not None:
+        out["fig_3_22_circle_diagram.png"] = fig_circle_diagram(res)
+        out.update(map_figures(res.maps))
     return out
 
 
@@ -165,6 +216,40 @@ def _pct(ours, ref) -> str:
     return f"{(ours / ref - 1) * 100:+.1f} %"
 
 
+def _maps_section(res) -> list[str]:
+    from .field_weakening import base_speed
+
+    m, mp = res.machine, res.maps
+    env = mp.envelope
+    kp, kc = mp.envelope_row(mp.current_density_peak), mp.envelope_row(mp.current_density_continuous)
+    i_cont = m.i_max * mp.current_density_continuous / mp.current_density_peak
+    m0 = type(m)(**{**m.__dict__, "R_s": 0.0})
+    t13, t14 = seed.TABLE_3_13, seed.TABLE_3_14
+    rows = [
+        ["peak torque [N m]", f"{np.nanmax(env['torque_max'][kp]):.2f}", f"{t14['torque_transient']:g} (Tab 3.14)"],
+        ["continuous torque [N m]", f"{np.nanmax(env['torque_max'][kc]):.2f}", f"{t14['torque_continuous']:g} (Tab 3.14)"],
+        ["peak power [kW]", f"{np.nanmax(env['power_max'][kp]) / 1e3:.2f}", f"{t13['power_transient'] / 1e3:g} (Tab 3.13)"],
+        ["continuous power [kW]", f"{np.nanmax(env['power_max'][kc]) / 1e3:.2f}", "10 (Tab 3.13)"],
+        ["base speed, peak [rpm]", f"{base_speed(m) * RPM:.0f} (R_s = 0: {base_speed(m0) * RPM:.0f})", f"{t14['base_speed_transient'] * RPM:.0f} (Tab 3.14)"],
+        ["base speed, continuous [rpm]", f"{base_speed(m, i_cont) * RPM:.0f} (R_s = 0: {base_speed(m0, i_cont) * RPM:.0f})", f"{t14['base_speed_continuous'] * RPM:.0f} (Tab 3.14)"],
+        [f"torque at {mp.envelope_speed[-1] * RPM:.0f} rpm [N m]", f"{env['torque_max'][kp][-1]:.2f}", f"{t13['torque_at_max_speed']:g} at 14000 rpm (Tab 3.13)"],
+        ["generating torque at max speed [N m]", f"{env['torque_min'][kp][-1]:.2f}", ""],
+        ["max current, peak / continuous [A rms]", f"{m.i_max / np.sqrt(2):.0f} / {i_cont / np.sqrt(2):.0f}", "779 / 251 (Tab 3.14)"],
+        ["characteristic current psi_m/L_d [A peak]", f"{m.psi_m / m.L_d:.0f}", f"{seed.PEAK_CURRENT_TRANSIENT:.0f} (= i_max, eq 3.88)"],
+    ]  # fmt: skip
+    modes = {1: "MTPA", 2: "current+voltage", 3: "MTPV"}
+    used = ", ".join(f"{modes[k]} {np.count_nonzero(env['mode'][kp] == k)}" for k in (1, 2, 3))
+    out = ["## Field weakening and maps (seed 3.5.2, 3.5.4)", ""]
+    out += [f"Peak phase voltage {m.V_max:.2f} V ({res.spec.supply.modulation} modulation, V_DC "
+            f"{res.spec.supply.dc_voltage:g} V); R_s = {m.R_s * 1e3:.3f} mOhm is included in the voltage limit (eq 3.71); "
+            "the seed's circle diagram neglects it (eq 3.73), which is the 'R_s = 0' figure.", ""]  # fmt: skip
+    out += _table(["quantity", "this machine", "seed"], rows)
+    out += [f"Envelope points by mode at the peak current: {used}. Grid {len(mp.speed)} x {len(mp.torque)}, "
+            f"{100 * mp.feasible.mean():.1f} % feasible. Iron loss {'included' if m.has_iron else 'not modelled (no iron data)'}; "
+            "the inverter is ideal (DC power = 3/2 (v_d i_d + v_q i_q)). Maps are in `maps.h5`.", ""]  # fmt: skip
+    return out
+
+
 def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
     """A readable report of the design stages run."""
     sp, r = res.spec, res.requirements
@@ -173,15 +258,16 @@ def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
               f"- stages run: {', '.join(res.stages_run)}", ""]  # fmt: skip
     if res.warnings:
         lines += ["**Warnings**", ""] + [f"- {w}" for w in res.warnings] + [""]
-    lines += ["## Driving cycles (seed Table 3.1)", ""]
-    rows = []
-    for name in dict.fromkeys([sp.duty.cycle, "nedc", "wltc_seed_variant", "ftp75", "artemis"]):
-        s = cycle_statistics(load_cycle(name))
-        rows.append([name, f"{s.duration:.0f}", f"{s.distance / 1e3:.2f}", f"{s.mean_speed * KMH:.1f}",
-                     f"{s.max_speed * KMH:.1f}", f"{s.min_acceleration:.2f}", f"{s.max_acceleration:.2f}"])  # fmt: skip
-    lines += _table(["cycle", "duration s", "km", "mean km/h", "max km/h", "min m/s^2", "max m/s^2"], rows)
-    lines += ["The seed's NEDC row (10.69 km, -0.84/0.77 m/s^2) does not match the regulation cycle; "
-              "the row above is the regulation NEDC.", ""]  # fmt: skip
+    if r is not None:
+        lines += ["## Driving cycles (seed Table 3.1)", ""]
+        rows = []
+        for name in dict.fromkeys([sp.duty.cycle, "nedc", "wltc_seed_variant", "ftp75", "artemis"]):
+            s = cycle_statistics(load_cycle(name))
+            rows.append([name, f"{s.duration:.0f}", f"{s.distance / 1e3:.2f}", f"{s.mean_speed * KMH:.1f}",
+                         f"{s.max_speed * KMH:.1f}", f"{s.min_acceleration:.2f}", f"{s.max_acceleration:.2f}"])  # fmt: skip
+        lines += _table(["cycle", "duration s", "km", "mean km/h", "max km/h", "min m/s^2", "max m/s^2"], rows)
+        lines += ["The seed's NEDC row (10.69 km, -0.84/0.77 m/s^2) does not match the regulation cycle; "
+                  "the row above is the regulation NEDC.", ""]  # fmt: skip
     if r is not None:
         lines += ["## Requirements (seed 3.2)", "", f"Cycle `{r.cycle}`, rolling radius {sp.vehicle.rolling_radius:.3f} m. "
                   f"Vehicle: {sp.vehicle.notes}", ""]  # fmt: skip
@@ -286,6 +372,8 @@ def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
                   f"{sp.vehicle.motor_inertia:.5f}). Seed Table 3.14 gives 26 kg from Motor-CAD, which also counts "
                   f"the housing, bearings and end caps that are not modelled here: {res.mesh.mass:.1f} kg of "
                   f"active parts is {_pct(res.mesh.mass, 26.0)} against it.", ""]  # fmt: skip
+    if res.maps is not None:
+        lines += _maps_section(res)
     if figure_names:
         lines += ["## Figures", ""] + [f"![{n}]({n})" for n in figure_names] + [""]
     return "\n".join(lines)

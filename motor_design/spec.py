@@ -14,8 +14,10 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
+import numpy as np
 from pydantic import (
     AfterValidator,
+    TypeAdapter,
     BaseModel,
     ConfigDict,
     Field,
@@ -30,7 +32,7 @@ from vehicle.cycles import available_cycles
 from .materials import CONDUCTORS, MAGNETS, STEELS, Conductor, Magnet, Steel
 from .winding import WindingError, winding_layout
 
-__all__ = ["Spec", "SpecError", "load_spec", "parse_spec", "format_validation_error"]
+__all__ = ["Spec", "MachineSpec", "SpecError", "load_spec", "parse_spec", "format_validation_error", "schema"]
 
 
 class SpecError(ValueError):
@@ -254,6 +256,37 @@ class CoolingSpec(_Model):
         return self
 
 
+Rpm = Annotated[float, *_unit(np.pi / 30)]
+Milliohm = Annotated[float, *_unit(1e-3)]
+Microhenry = Annotated[float, *_unit(1e-6)]
+Milliweber = Annotated[float, *_unit(1e-3)]
+
+_DEFAULT_J = [0.5, 1, 2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 18, 20]
+
+
+class MapsSpec(_Model):
+    """The operating maps (seed 3.5.4) and their grid."""
+
+    speed_max: Rpm | None = Field(
+        None, alias="speed_max_rpm", gt=0, le=100000, description="Top of the speed axis; default: the required maximum speed."
+    )
+    n_speed: int = Field(201, ge=3, le=2001)
+    n_torque: int = Field(201, ge=3, le=2001, description="Signed torque points from generating to motoring limit.")
+    current_densities: list[Annotated[float, Field(gt=0), *_unit(1e6)]] | None = Field(
+        None, alias="current_densities_A_mm2", min_length=1,
+        description=(
+            "rms current densities of the envelopes (Fig 3.23); the peak and continuous ones are added. "
+            "Default: 0.5, 1, 2, 3, 4, 5, 6, 8, 10 ... 20 up to the peak."
+        ),
+    )  # fmt: skip
+
+    def current_density_list(self, peak: float) -> list[float]:
+        """The envelope current densities [A/m^2]: as given, or the default up to ``peak``."""
+        if self.current_densities is not None:
+            return list(self.current_densities)
+        return [j * 1e6 for j in _DEFAULT_J if j * 1e6 <= peak * (1 + 1e-12)]
+
+
 class Spec(_Model):
     """A complete design spec."""
 
@@ -264,6 +297,7 @@ class Spec(_Model):
     motor: MotorSpec
     supply: SupplySpec
     cooling: CoolingSpec
+    maps: MapsSpec = MapsSpec()
 
     @model_validator(mode="after")
     def _ratio_in_candidates(self):
@@ -272,7 +306,90 @@ class Spec(_Model):
                 f"duty.rear_ratio = {self.duty.rear_ratio:g} must be one of rear_ratio_candidates "
                 f"{self.duty.rear_ratio_candidates}"
             )
+        peak = self.motor.current_density_peak
+        if self.maps.current_densities is not None and max(self.maps.current_densities) > peak * (1 + 1e-12):
+            raise ValueError(
+                f"maps.current_densities_A_mm2 = {max(self.maps.current_densities) / 1e6:g}: allowed up to "
+                f"motor.current_density_peak_A_mm2 = {peak / 1e6:g}"
+            )
         return self
+
+
+class IronSpec(_Model):
+    """Iron of a machine given by its parameters, for the iron loss (seed eq 3.92)."""
+
+    steel: Annotated[str, AfterValidator(_named(STEELS, "steel"))] = "M400-50A"
+    teeth_mass_kg: float = Field(gt=0)
+    yoke_mass_kg: float = Field(gt=0)
+    B_teeth_T: float = Field(gt=0, le=3, description="Tooth flux density at no load.")
+    B_yoke_T: float = Field(gt=0, le=3, description="Yoke flux density at no load.")
+    magnetizing_fraction: float = Field(gt=0, le=1, description="Air-gap share of L_d and L_q.")
+    source: str = Field(min_length=1, description="Where these numbers come from.")
+
+
+class MachineParams(_Model):
+    """A machine given directly by its dq parameters (for an existing motor)."""
+
+    notes: str = ""
+    pole_pairs: int = Field(ge=1, le=64)
+    frame: Literal["amplitude_invariant", "seed_power_invariant"] = Field(
+        description="dq frame of L_d, L_q: 'seed_power_invariant' multiplies them by 3/2 (seed-guide erratum 7)."
+    )
+    R_s: Milliohm = Field(alias="R_s_mOhm", ge=0, description="Phase resistance.")
+    L_d: Microhenry = Field(alias="L_d_uH", gt=0)
+    L_q: Microhenry = Field(alias="L_q_uH", gt=0)
+    psi_m: Milliweber = Field(alias="psi_m_mWb", gt=0, description="Peak magnet flux linkage of a phase.")
+    current_rms_peak_A: float = Field(gt=0, description="Peak (transient) rating, rms phase current.")
+    current_rms_continuous_A: float = Field(gt=0, description="Continuous rating, rms phase current.")
+    current_density_peak: AmperePerMm2 = Field(
+        alias="current_density_peak_A_mm2", gt=0, le=60, description="rms current density at current_rms_peak_A."
+    )
+    speed_max: Rpm = Field(alias="speed_max_rpm", gt=0, le=100000)
+    mass_kg: float | None = Field(None, gt=0)
+    inertia_kg_m2: float | None = Field(None, gt=0)
+    iron: IronSpec | None = None
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.current_rms_continuous_A > self.current_rms_peak_A:
+            raise ValueError(
+                f"current_rms_continuous_A = {self.current_rms_continuous_A:g} must not exceed "
+                f"current_rms_peak_A = {self.current_rms_peak_A:g}"
+            )
+        return self
+
+    @property
+    def inductance_scale(self) -> float:
+        return 1.5 if self.frame == "seed_power_invariant" else 1.0
+
+
+class MachineSpec(_Model):
+    """A spec that gives the machine by its parameters: only the maps stages run."""
+
+    name: str = Field(min_length=1)
+    description: str = ""
+    machine: MachineParams
+    supply: SupplySpec
+    maps: MapsSpec = MapsSpec()
+    cooling: CoolingSpec | None = None
+
+    @model_validator(mode="after")
+    def _check(self):
+        peak = self.machine.current_density_peak
+        if self.maps.current_densities is not None and max(self.maps.current_densities) > peak * (1 + 1e-12):
+            raise ValueError(
+                f"maps.current_densities_A_mm2 = {max(self.maps.current_densities) / 1e6:g}: allowed up to "
+                f"machine.current_density_peak_A_mm2 = {peak / 1e6:g}"
+            )
+        return self
+
+
+AnySpec = Spec | MachineSpec
+
+
+def schema() -> dict:
+    """JSON Schema of a spec file: a design spec or a machine given by its parameters."""
+    return TypeAdapter(AnySpec).json_schema(by_alias=True)
 
 
 # --------------------------------------------------------------------------- errors
@@ -302,7 +419,7 @@ def format_validation_error(exc: ValidationError, root: type[BaseModel] = None) 
     # an unknown key is usually a misspelt one, which also makes a key missing: say it first
     errors = sorted(exc.errors(include_url=False), key=lambda e: e["type"] != "extra_forbidden")
     e = errors[0]
-    loc = tuple(x for x in e["loc"] if not (isinstance(x, str) and x in ("str", "MagnetSpec")))
+    loc = tuple(x for x in e["loc"] if not (isinstance(x, str) and x in ("str", "MagnetSpec", "IronSpec")))
     where = ".".join(str(x) for x in loc) or "spec"
     kind = e["type"]
     if kind == "extra_forbidden":
@@ -342,8 +459,9 @@ def _construct_mapping(loader, node, deep=False):
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
-def parse_spec(text: str, where: str = "spec") -> Spec:
-    """Validate YAML text into a :class:`Spec`; raise :class:`SpecError` on bad input."""
+def parse_spec(text: str, where: str = "spec") -> Spec | MachineSpec:
+    """Validate YAML text into a :class:`Spec` (or a :class:`MachineSpec` when it has a
+    ``machine`` section); raise :class:`SpecError` on bad input."""
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)
     except yaml.YAMLError as e:
@@ -352,10 +470,11 @@ def parse_spec(text: str, where: str = "spec") -> Spec:
         raise SpecError(f"{where}: not valid YAML{line}: {getattr(e, 'problem', e)}") from None
     if not isinstance(data, dict):
         raise SpecError(f"{where}: the spec must be a mapping of sections, got {type(data).__name__}")
+    model = MachineSpec if "machine" in data else Spec
     try:
-        return Spec.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as e:
-        raise SpecError(format_validation_error(e)) from None
+        raise SpecError(format_validation_error(e, model)) from None
 
 
 def load_spec(path: str | Path) -> tuple[Spec, str]:

@@ -145,13 +145,20 @@ def test_examples_run_end_to_end(tmp_path, example):
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     names = {p.name for p in tmp_path.iterdir()}
-    assert {"design.json", "report.md", "machine.glb", "cross_section.png", "fig_3_2_demand_history.png"} <= names
     assert not [n for n in names if n.startswith(".")]  # no temporary files left
+    maps_files = {"maps.h5", "fig_3_22_circle_diagram.png", "fig_3_23_torque_speed.png", "fig_3_24_current_density.png",
+                  "fig_3_25_phase_current.png", "fig_3_26_dc_current.png", "efficiency_map.png"}  # fmt: skip
+    assert {"design.json", "report.md"} | maps_files <= names
     summary = json.loads((tmp_path / "design.json").read_text())
-    assert summary["stages"] == ["requirements", "sizing", "winding", "geometry"]
     assert summary["meta"]["spec_sha256"]
     report = (tmp_path / "report.md").read_text()
-    assert "26 kg" in report and "Table 3.4" in report
+    assert "Field weakening and maps" in report
+    if "machine" in yaml.safe_load((EXAMPLES / example).read_text()):
+        assert summary["stages"] == ["machine", "maps"]
+    else:
+        assert summary["stages"] == ["requirements", "sizing", "winding", "geometry", "maps"]
+        assert {"machine.glb", "cross_section.png", "fig_3_2_demand_history.png"} <= names
+        assert "26 kg" in report and "Table 3.4" in report
 
 
 def test_readme_commands_and_ci_agree():

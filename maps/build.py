@@ -1,0 +1,114 @@
+"""Build the operating maps of a machine (seed 3.5.4, eqs 3.89-3.91).
+
+For every (speed, signed shaft torque) of the grid: the minimum-current operating point
+that meets the voltage limit (``motor_design.field_weakening``), then currents, voltages,
+DC current, losses and efficiency. For every current density of a list: the motoring and
+generating torque envelopes. All points are solved in two mapped CasADi calls.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from motor_design.field_weakening import DQMachine, envelope, operating_points
+
+from .schema import OperatingMaps
+
+__all__ = ["build_maps", "efficiency"]
+
+
+def efficiency(p_shaft, p_electrical):
+    """Mechanical/electrical when motoring, electrical/mechanical when generating.
+
+    NaN where it is not defined: at zero shaft power, and when generating at so small a
+    torque that the losses exceed the mechanical power (the machine then draws power from
+    the DC link although it brakes).
+    """
+    p_shaft, p_el = np.broadcast_arrays(np.asarray(p_shaft, float), np.asarray(p_electrical, float))
+    eta = np.full(p_shaft.shape, np.nan)
+    mot = (p_shaft > 0) & (p_el > 0)
+    gen = (p_shaft < 0) & (p_el < 0)
+    eta[mot] = p_shaft[mot] / p_el[mot]
+    eta[gen] = p_el[gen] / p_shaft[gen]
+    return eta
+
+
+def build_maps(
+    machine: DQMachine,
+    dc_voltage: float,
+    current_densities,
+    current_density_continuous: float,
+    n_speed: int = 201,
+    n_torque: int = 201,
+    machine_attrs: dict | None = None,
+) -> OperatingMaps:
+    """Maps of ``machine`` on a grid of ``n_speed`` speeds from 0 to ``machine.speed_max``
+    and ``n_torque`` shaft torques spanning the peak envelope.
+
+    Parameters
+    ----------
+    current_densities : sequence of float
+        rms current densities [A/m^2] of the envelopes; the peak ``machine.current_density_max``
+        and ``current_density_continuous`` are always included.
+    """
+    J_peak = machine.current_density_max
+    J_list = np.unique(np.r_[np.asarray(current_densities, float), J_peak, current_density_continuous])
+    if J_list.max() > J_peak * (1 + 1e-12):
+        raise ValueError(
+            f"current_densities_A_mm2 up to {J_list.max() / 1e6:g}: allowed up to the peak "
+            f"{J_peak / 1e6:g} A/mm^2 that sets the current limit"
+        )
+    speed = np.linspace(0.0, machine.speed_max, n_speed)
+    currents = machine.i_max * J_list / J_peak
+    S, I = np.meshgrid(speed, currents)
+    mot = envelope(machine, S, I, sign=+1)
+    gen = envelope(machine, S, I, sign=-1)
+    k_peak = int(np.flatnonzero(np.isclose(J_list, J_peak))[0])
+    t_top = float(max(np.nanmax(mot.torque[k_peak]), -np.nanmin(gen.torque[k_peak])))
+    torque = np.linspace(-t_top, t_top, n_torque)
+    W, T = np.meshgrid(speed, torque, indexing="ij")
+    op = operating_points(machine, W, T)
+    ok = op.feasible
+    nan = np.where(ok, 1.0, np.nan)
+    current = op.current
+    p_el = op.electrical_power()  # = T w + P_cu + P_fe by the dq power balance
+    grid = {
+        "i_d": op.i_d * nan,
+        "i_q": op.i_q * nan,
+        "i_phase_rms": current / np.sqrt(2) * nan,  # eq 3.89 (amplitude-invariant)
+        "current_density": J_peak / 1e6 * current / machine.i_max * nan,
+        "v_d": op.v_d * nan,
+        "v_q": op.v_q * nan,
+        "i_dc": p_el / dc_voltage * nan,  # eq 3.91, ideal inverter
+        "p_copper": 1.5 * machine.R_s * current**2 * nan,
+        "p_iron": op.p_iron * nan,
+        "efficiency": efficiency(T * W, p_el) * nan,
+        "torque_em": op.torque_em * nan,
+        "mode": op.mode.astype(np.int8),
+    }
+    env = {
+        "torque_max": np.where(mot.mode > 0, mot.torque, np.nan),
+        "torque_min": np.where(gen.mode > 0, gen.torque, np.nan),
+        "power_max": np.where(mot.mode > 0, mot.power, np.nan),
+        "power_min": np.where(gen.mode > 0, gen.power, np.nan),
+        "mode": mot.mode.astype(np.int8),
+        "mode_generating": gen.mode.astype(np.int8),
+    }
+    attrs = dict(machine_attrs or {})
+    attrs.update(
+        pole_pairs=machine.pole_pairs, R_s=machine.R_s, L_d=machine.L_d, L_q=machine.L_q, psi_m=machine.psi_m,
+        V_dc=dc_voltage, V_phase_peak_max=machine.V_max, I_peak_max=machine.i_max, J_max=J_peak / 1e6,
+        speed_max=machine.speed_max,
+    )  # fmt: skip
+    return OperatingMaps(
+        speed=speed,
+        torque=torque,
+        grid=grid,
+        feasible=ok,
+        envelope_speed=speed,
+        current_density=J_list / 1e6,
+        envelope=env,
+        machine=attrs,
+        current_density_peak=J_peak / 1e6,
+        current_density_continuous=current_density_continuous / 1e6,
+    )

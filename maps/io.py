@@ -1,0 +1,298 @@
+"""The HDF5 map file: writer and the one reader (``shared/docs/map-file.md``).
+
+The file opens with h5py alone, with MATLAB's ``h5read`` and with
+``xarray.open_dataset(path, engine="h5netcdf", group="grid")``: axes are HDF5 dimension
+scales, every dataset has ``units`` and ``long_name``, infeasible points hold NaN.
+
+:func:`read_map_file` returns a :class:`MotorMaps` whose methods are the interpolators the
+vehicle model uses; nothing else in the project opens a map file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from datetime import datetime, timezone
+from pathlib import Path
+
+import h5py
+import numpy as np
+from scipy.interpolate import RegularGridInterpolator
+
+from .atomic import atomic_path
+from .schema import ENVELOPE_FIELDS, GRID_FIELDS, SCHEMA, SCHEMA_VERSION, OperatingMaps, ThermalMaps
+
+__all__ = ["write_map_file", "read_map_file", "MotorMaps", "MapFileError"]
+
+
+class MapFileError(ValueError):
+    """A file that is not a map file of a schema this reader knows."""
+
+
+def _dataset(group, name, data, units, long_name, dims=()):
+    ds = group.create_dataset(name, data=data)
+    ds.attrs["units"] = units
+    ds.attrs["long_name"] = long_name
+    for k, scale in enumerate(dims):
+        ds.dims[k].attach_scale(scale)
+    return ds
+
+
+def _scale(group, name, data, units, long_name):
+    ds = _dataset(group, name, np.asarray(data, dtype=float), units, long_name)
+    ds.make_scale(name)
+    return ds
+
+
+def _attr(value):
+    if isinstance(value, (bool, np.bool_)):
+        return np.int8(value)
+    return value
+
+
+def write_map_file(path, maps: OperatingMaps, spec_yaml: str = "", generator: str = "") -> Path:
+    """Write ``maps`` to ``path`` (atomically: a temporary name, then a rename)."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["schema"] = SCHEMA
+            f.attrs["schema_version"] = SCHEMA_VERSION
+            f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+            f.attrs["generator"] = generator
+            f.attrs["spec_yaml"] = spec_yaml
+            f.attrs["spec_sha256"] = hashlib.sha256(spec_yaml.encode()).hexdigest()
+            m = f.create_group("machine")
+            for k, v in maps.machine.items():
+                if v is not None:
+                    m.attrs[k] = _attr(v)
+            e = f.create_group("envelope")
+            e.attrs["current_density_peak"] = maps.current_density_peak
+            e.attrs["current_density_continuous"] = maps.current_density_continuous
+            e.attrs["current_density_units"] = "A/mm^2"
+            es = _scale(e, "speed", maps.envelope_speed, "rad/s", "mechanical speed")
+            ej = _scale(e, "current_density", maps.current_density, "A/mm^2", "current density, rms")
+            for name, (units, long_name) in ENVELOPE_FIELDS.items():
+                _dataset(e, name, maps.envelope[name], units, long_name, (ej, es))
+            g = f.create_group("grid")
+            gs = _scale(g, "speed", maps.speed, "rad/s", "mechanical speed")
+            gt = _scale(g, "torque", maps.torque, "N m", "shaft torque, negative when generating")
+            for name, (units, long_name) in GRID_FIELDS.items():
+                _dataset(g, name, maps.grid[name], units, long_name, (gs, gt))
+            _dataset(g, "feasible", maps.feasible.astype(bool), "1", "operating point within the current and voltage limits", (gs, gt))
+            if maps.thermal is not None:
+                _write_thermal(f, maps.thermal, gs, gt)
+    return path
+
+
+def _write_thermal(f, th: ThermalMaps, gs, gt):
+    t = f.create_group("thermal")
+    for k, v in th.attrs.items():
+        t.attrs[k] = _attr(v)
+    _dataset(t, "points", th.points, "rad/s, N m", "study points simulated (speed, torque)")
+    for part in ("winding", "magnet"):
+        sub = t.create_group(part)
+        # scales live in /grid; attach them across groups (HDF5 allows it)
+        _dataset(sub, "K", getattr(th, f"{part}_K"), "K/W", f"{part}: steady rise per watt of loss", (gs, gt))
+        _dataset(sub, "tau", getattr(th, f"{part}_tau"), "s", f"{part}: first-order time constant", (gs, gt))
+
+
+# --------------------------------------------------------------------------- reader
+
+
+def _fill_along_torque(table: np.ndarray) -> np.ndarray:
+    """NaN replaced by the nearest finite value along the torque axis (rows with none: the
+    nearest finite row), so that linear interpolation next to the envelope stays finite.
+    The lookups mask what lies outside the envelope afterwards."""
+    out = np.array(table, dtype=float)
+    idx = np.arange(out.shape[1])
+    for k in range(out.shape[0]):
+        good = np.flatnonzero(np.isfinite(out[k]))
+        if 0 < good.size < idx.size:
+            pos = np.searchsorted(good, idx)
+            left = good[np.clip(pos - 1, 0, good.size - 1)]
+            right = good[np.clip(pos, 0, good.size - 1)]
+            out[k] = out[k][np.where(np.abs(idx - left) <= np.abs(right - idx), left, right)]
+    good_rows = np.flatnonzero(np.isfinite(out).all(axis=1))
+    for k in np.flatnonzero(~np.isfinite(out).all(axis=1)):
+        if good_rows.size:
+            out[k] = out[good_rows[np.argmin(np.abs(good_rows - k))]]
+    return out
+
+
+class MotorMaps:
+    """A map file in memory, with interpolators. All inputs and outputs SI (current
+    density in A/mm^2)."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        with h5py.File(self.path, "r") as f:
+            schema = f.attrs.get("schema")
+            version = str(f.attrs.get("schema_version", ""))
+            if schema != SCHEMA or version.split(".")[0] != SCHEMA_VERSION.split(".")[0]:
+                raise MapFileError(f"{self.path}: schema {schema!r} version {version!r}; this reader reads {SCHEMA} {SCHEMA_VERSION}")
+            self.attrs = {k: f.attrs[k] for k in f.attrs}
+            self.machine = {k: f["machine"].attrs[k] for k in f["machine"].attrs}
+            e, g = f["envelope"], f["grid"]
+            self.envelope_speed = e["speed"][()]
+            self.current_density = e["current_density"][()]
+            self.current_density_peak = float(e.attrs["current_density_peak"])
+            self.current_density_continuous = float(e.attrs["current_density_continuous"])
+            self.envelope = {name: e[name][()] for name in ENVELOPE_FIELDS}
+            self.speed = g["speed"][()]
+            self.torque = g["torque"][()]
+            self.grid = {name: g[name][()] for name in GRID_FIELDS}
+            self.feasible = g["feasible"][()].astype(bool)
+            self.thermal = None
+            if "thermal" in f:
+                t = f["thermal"]
+                self.thermal = ThermalMaps(
+                    points=t["points"][()],
+                    winding_K=t["winding/K"][()], winding_tau=t["winding/tau"][()],
+                    magnet_K=t["magnet/K"][()], magnet_tau=t["magnet/tau"][()],
+                    attrs={k: t.attrs[k] for k in t.attrs},
+                )  # fmt: skip
+        self._k_peak = int(np.argmin(np.abs(self.current_density - self.current_density_peak)))
+        self._interp = {}
+        self._inverse = None
+
+    # ---- data as OperatingMaps (for round trips and exports)
+    def to_operating_maps(self) -> OperatingMaps:
+        return OperatingMaps(
+            speed=self.speed, torque=self.torque, grid=dict(self.grid), feasible=self.feasible,
+            envelope_speed=self.envelope_speed, current_density=self.current_density, envelope=dict(self.envelope),
+            machine=dict(self.machine), current_density_peak=self.current_density_peak,
+            current_density_continuous=self.current_density_continuous, thermal=self.thermal,
+        )  # fmt: skip
+
+    # ---- torque limits
+    def _limit(self, name, speed, current_density):
+        speed = np.asarray(speed, dtype=float)
+        table = np.nan_to_num(self.envelope[name], nan=0.0)  # beyond the maximum speed: no torque
+        if current_density is None:
+            out = np.interp(speed, self.envelope_speed, table[self._k_peak])
+        else:
+            f = RegularGridInterpolator((self.current_density, self.envelope_speed), table, bounds_error=False, fill_value=None)
+            J = np.clip(np.asarray(current_density, float), self.current_density[0], self.current_density[-1])
+            out = f(np.stack(np.broadcast_arrays(J, speed), axis=-1))
+        return np.where((speed < 0) | (speed > self.envelope_speed[-1] * (1 + 1e-12)), np.nan, out)
+
+    def torque_max(self, speed, current_density=None):
+        """Largest motoring shaft torque [N m] at ``speed`` [rad/s] (peak rating by default)."""
+        return self._limit("torque_max", speed, current_density)
+
+    def torque_min(self, speed, current_density=None):
+        """Largest generating shaft torque [N m] (negative)."""
+        return self._limit("torque_min", speed, current_density)
+
+    # ---- tables over (speed, torque)
+    def _table(self, name):
+        if name not in self._interp:
+            data = self.grid[name] if name != "losses" else self.grid["p_copper"] + self.grid["p_iron"]
+            self._interp[name] = RegularGridInterpolator(
+                (self.speed, self.torque), _fill_along_torque(data), bounds_error=False, fill_value=np.nan
+            )
+        return self._interp[name]
+
+    def _lookup(self, name, speed, torque):
+        speed, torque = np.broadcast_arrays(np.asarray(speed, float), np.asarray(torque, float))
+        out = self._table(name)(np.stack([speed, torque], axis=-1))
+        tol = 1e-9 * max(abs(self.torque[0]), abs(self.torque[-1]))
+        inside = (torque <= self.torque_max(speed) + tol) & (torque >= self.torque_min(speed) - tol)
+        return np.where(inside, out, np.nan)
+
+    def i_dc(self, speed, torque):
+        """DC-link current [A] (positive discharging); NaN outside the peak envelope."""
+        return self._lookup("i_dc", speed, torque)
+
+    def losses(self, speed, torque):
+        """Copper plus iron loss [W]."""
+        return self._lookup("losses", speed, torque)
+
+    def p_copper(self, speed, torque):
+        return self._lookup("p_copper", speed, torque)
+
+    def p_iron(self, speed, torque):
+        return self._lookup("p_iron", speed, torque)
+
+    def efficiency(self, speed, torque):
+        return self._lookup("efficiency", speed, torque)
+
+    def phase_current_rms(self, speed, torque):
+        return self._lookup("i_phase_rms", speed, torque)
+
+    # ---- the inverse DC-current map (seed 4.3.1)
+    def _inverse_tables(self, n_levels=257):
+        i_dc = np.where(self.feasible, self.grid["i_dc"], np.nan)
+        pos = self.torque >= 0
+        neg = self.torque <= 0
+        top = np.nanmax(i_dc[:, pos])
+        bottom = np.nanmin(i_dc[:, neg])
+        up = np.linspace(0.0, top, n_levels)
+        down = np.linspace(bottom, 0.0, n_levels)
+        t_up = np.zeros((len(self.speed), n_levels))
+        t_down = np.zeros((len(self.speed), n_levels))
+        for k in range(len(self.speed)):
+            # motoring: torque rising from 0; the running maximum of i_dc makes the bound monotone
+            tq, cur = self.torque[pos], i_dc[k, pos]
+            ok = np.isfinite(cur)
+            if ok.sum() >= 2:
+                tq, cur = tq[ok], np.maximum.accumulate(cur[ok])
+                t_up[k] = np.where(up >= cur[0], np.interp(up, cur, tq), 0.0)
+            tq, cur = self.torque[neg][::-1], i_dc[k, neg][::-1]  # from 0 downwards
+            ok = np.isfinite(cur)
+            if ok.sum() >= 2:
+                tq, cur = tq[ok], np.minimum.accumulate(cur[ok])
+                t_down[k] = np.where(down <= cur[0], np.interp(-down, -cur, tq), 0.0)
+        self._inverse = (
+            RegularGridInterpolator((self.speed, up), t_up, bounds_error=False, fill_value=None),
+            RegularGridInterpolator((self.speed, down), t_down, bounds_error=False, fill_value=None),
+            top,
+            bottom,
+        )
+
+    def max_torque_for_dc_current(self, speed, i_dc_max):
+        """Largest motoring torque [N m] whose DC current does not exceed ``i_dc_max`` [A] > 0
+        (the inverted DC-current map of seed eq 4.5), never above the envelope."""
+        if self._inverse is None:
+            self._inverse_tables()
+        f_up, _, top, _ = self._inverse
+        speed, lim = np.broadcast_arrays(np.asarray(speed, float), np.asarray(i_dc_max, float))
+        t = f_up(np.stack([speed, np.clip(lim, 0.0, top)], axis=-1))
+        return np.where(lim <= 0, 0.0, np.minimum(t, self.torque_max(speed)))
+
+    def min_torque_for_dc_current(self, speed, i_dc_min):
+        """Most negative (generating) torque [N m] whose DC current stays at or above
+        ``i_dc_min`` [A] < 0 (the battery's charge-current limit)."""
+        if self._inverse is None:
+            self._inverse_tables()
+        _, f_down, _, bottom = self._inverse
+        speed, lim = np.broadcast_arrays(np.asarray(speed, float), np.asarray(i_dc_min, float))
+        t = f_down(np.stack([speed, np.clip(lim, bottom, 0.0)], axis=-1))
+        return np.where(lim >= 0, 0.0, np.maximum(t, self.torque_min(speed)))
+
+    # ---- thermal
+    def thermal_K_tau(self, part, speed, torque):
+        """First-order thermal gain K [K/W] and time constant tau [s] of ``part``
+        ('winding' or 'magnet') at (speed, torque)."""
+        if self.thermal is None:
+            raise MapFileError(f"{self.path}: no /thermal group (the thermal stage was not run)")
+        out = []
+        for q in ("K", "tau"):
+            key = f"{part}_{q}"
+            if key not in self._interp:
+                self._interp[key] = RegularGridInterpolator(
+                    (self.speed, self.torque), _fill_along_torque(getattr(self.thermal, key)), bounds_error=False, fill_value=None
+                )
+            speed_, torque_ = np.broadcast_arrays(np.asarray(speed, float), np.asarray(torque, float))
+            out.append(self._interp[key](np.stack([speed_, torque_], axis=-1)))
+        return tuple(out)
+
+
+def read_map_file(path) -> MotorMaps:
+    """Open a map file; raise :class:`MapFileError` if it is not one."""
+    path = Path(path)
+    if not path.exists():
+        raise MapFileError(f"{path}: no such file")
+    try:
+        return MotorMaps(path)
+    except OSError as e:
+        raise MapFileError(f"{path}: not an HDF5 file ({e})") from None

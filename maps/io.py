@@ -230,24 +230,35 @@ class MotorMaps:
         down = np.linspace(bottom, 0.0, n_levels)
         t_up = np.zeros((len(self.speed), n_levels))
         t_down = np.zeros((len(self.speed), n_levels))
+        t_max = np.nan_to_num(self.torque_max(self.speed))
+        t_min = np.nan_to_num(self.torque_min(self.speed))
         for k in range(len(self.speed)):
-            # motoring: torque rising from 0; the running maximum of i_dc makes the bound monotone
-            tq, cur = self.torque[pos], i_dc[k, pos]
-            ok = np.isfinite(cur)
-            if ok.sum() >= 2:
-                tq, cur = tq[ok], np.maximum.accumulate(cur[ok])
-                t_up[k] = np.where(up >= cur[0], np.interp(up, cur, tq), 0.0)
-            tq, cur = self.torque[neg][::-1], i_dc[k, neg][::-1]  # from 0 downwards
-            ok = np.isfinite(cur)
-            if ok.sum() >= 2:
-                tq, cur = tq[ok], np.minimum.accumulate(cur[ok])
-                t_down[k] = np.where(down <= cur[0], np.interp(-down, -cur, tq), 0.0)
+            # motoring: torque rising from 0 up to the envelope; the running maximum of i_dc
+            # makes the bound monotone; above the DC current at the envelope: the envelope
+            t_up[k] = self._inverse_row(self.torque[pos], i_dc[k, pos], up, t_max[k])
+            # generating: torque falling from 0 (levels and currents negated to rise)
+            t_down[k] = -self._inverse_row(-self.torque[neg][::-1], -i_dc[k, neg][::-1], -down, -t_min[k])
         self._inverse = (
             RegularGridInterpolator((self.speed, up), t_up, bounds_error=False, fill_value=None),
             RegularGridInterpolator((self.speed, down), t_down, bounds_error=False, fill_value=None),
             top,
             bottom,
         )
+
+    @staticmethod
+    def _inverse_row(torque, current, levels, t_limit):
+        """Largest torque in [0, t_limit] whose current (rising with torque) stays <= level.
+
+        The curve is extended from the last feasible grid torque to the envelope t_limit by
+        linear extrapolation of the current, so that levels the envelope allows give it."""
+        ok = np.isfinite(current)
+        if ok.sum() < 2 or t_limit <= 0:
+            return np.zeros_like(levels)
+        tq, cur = torque[ok], np.maximum.accumulate(current[ok])
+        if t_limit > tq[-1]:
+            slope = (cur[-1] - cur[-2]) / (tq[-1] - tq[-2])
+            tq, cur = np.r_[tq, t_limit], np.r_[cur, cur[-1] + max(slope, 0.0) * (t_limit - tq[-1])]
+        return np.where(levels >= cur[0], np.interp(levels, cur, tq), 0.0)
 
     def max_torque_for_dc_current(self, speed, i_dc_max):
         """Largest motoring torque [N m] whose DC current does not exceed ``i_dc_max`` [A] > 0
@@ -257,7 +268,9 @@ class MotorMaps:
         f_up, _, top, _ = self._inverse
         speed, lim = np.broadcast_arrays(np.asarray(speed, float), np.asarray(i_dc_max, float))
         t = f_up(np.stack([speed, np.clip(lim, 0.0, top)], axis=-1))
-        return np.where(lim <= 0, 0.0, np.minimum(t, self.torque_max(speed)))
+        env = self.torque_max(speed)
+        at_env = self.i_dc(speed, env * (1 - 1e-9))  # the limit does not bind: the envelope
+        return np.where(lim <= 0, 0.0, np.where(lim >= at_env, env, np.minimum(t, env)))
 
     def min_torque_for_dc_current(self, speed, i_dc_min):
         """Most negative (generating) torque [N m] whose DC current stays at or above
@@ -267,7 +280,9 @@ class MotorMaps:
         _, f_down, _, bottom = self._inverse
         speed, lim = np.broadcast_arrays(np.asarray(speed, float), np.asarray(i_dc_min, float))
         t = f_down(np.stack([speed, np.clip(lim, bottom, 0.0)], axis=-1))
-        return np.where(lim >= 0, 0.0, np.maximum(t, self.torque_min(speed)))
+        env = self.torque_min(speed)
+        at_env = self.i_dc(speed, env * (1 - 1e-9))
+        return np.where(lim >= 0, 0.0, np.where(lim <= at_env, env, np.maximum(t, env)))
 
     # ---- thermal
     def thermal_K_tau(self, part, speed, torque):

@@ -1,0 +1,180 @@
+"""Field weakening (seed 3.5.2): closed forms, brute force and the seed's machine."""
+
+import numpy as np
+import pytest
+
+from motor_design.field_weakening import DQMachine, base_speed, envelope, operating_points, voltage_ellipse
+from motor_design.pipeline import dq_machine_from_params
+from motor_design.spec import load_spec
+
+from .conftest import EXAMPLES
+
+RPM = np.pi / 30
+
+
+def spm(R=0.0, psi=0.0281, L=2.55e-5, i_max=1101.67, **kw):
+    return DQMachine(2, R, L, L, psi, 19.596, i_max, 20e6, 14000 * RPM, **kw)
+
+
+def ipm(R=0.0):
+    """A salient machine (L_q = 2.5 L_d) with the centre of its ellipses inside the current
+    circle, so all three modes appear."""
+    return DQMachine(4, R, 0.12e-3, 0.30e-3, 0.045, 180.0, 450.0, 15e6, 16000 * RPM)
+
+
+def spm_closed_form(m: DQMachine, speed):
+    """Isotropic machine, R_s = 0 (seed eqs 3.73-3.77): mode I below the base speed, mode II
+    on the intersection i_d = ((V/w)^2 - psi^2 - L^2 I^2) / (2 psi L), mode III at
+    (-psi/L, V/(w L)) once that point is inside the circle; zero beyond a finite maximum."""
+    w = m.pole_pairs * np.asarray(speed, float)
+    psi, L, I, V = m.psi_m, m.L_d, m.i_max, m.V_max
+    k = 1.5 * m.pole_pairs * psi
+    with np.errstate(divide="ignore", invalid="ignore"):
+        flux = V / w
+        i_d2 = (flux**2 - psi**2 - (L * I) ** 2) / (2 * psi * L)
+        i_q2 = np.sqrt(I**2 - i_d2**2)
+        i_q3 = flux / L
+    T = np.where(np.hypot(psi, L * I) <= flux, k * I, np.nan)
+    mode3 = (np.hypot(psi / L, i_q3) <= I) & np.isnan(T)
+    T = np.where(mode3, k * i_q3, T)
+    mode2 = np.isnan(T) & (np.abs(i_d2) <= I)
+    T = np.where(mode2, k * i_q2, T)
+    return np.nan_to_num(T, nan=0.0)
+
+
+@pytest.mark.parametrize("psi", [0.0281, 0.035, 0.020])
+def test_spm_without_resistance_equals_the_closed_form(psi):
+    """psi = 0.0281 puts C on the circle (eq 3.88), 0.035 outside (finite maximum speed),
+    0.020 inside (modes I, II, III). To 1e-6 at every speed: Newton's residual is 1e-9."""
+    m = spm(psi=psi)
+    speed = np.linspace(1.0, 20000 * RPM, 400)
+    e = envelope(m, speed)
+    np.testing.assert_allclose(e.torque, spm_closed_form(m, speed), rtol=1e-6, atol=1e-6 * 93)
+    g = envelope(m, speed, sign=-1)
+    np.testing.assert_allclose(g.torque, -spm_closed_form(m, speed), rtol=1e-6, atol=1e-6 * 93)
+    if psi < 0.0281:
+        assert {1, 2, 3} <= set(np.unique(e.mode))
+        assert np.all(np.diff(e.mode[e.mode > 0]) >= 0)  # I, then II, then III with speed
+    if psi > 0.0281:
+        assert (e.mode == 0).any()  # finite maximum speed
+
+
+def brute_force_envelope(m: DQMachine, speed, sign=1, n=1201):
+    """Largest sign * T over a fine polar grid of the current disc, voltage limit with R_s.
+    The optimum is on the boundary of the feasible set; a grid of n radii and 4n angles
+    brackets it to about (pi / 4n) of the angle, under 0.05 % of the torque."""
+    r = np.linspace(0, m.i_max, n)[:, None]
+    th = np.linspace(0, np.pi, 4 * n)[None, :] * sign
+    i_d, i_q = r * np.cos(th), r * np.sin(th)
+    out = []
+    for s in np.atleast_1d(speed):
+        w = m.pole_pairs * s
+        v_d = m.R_s * i_d - w * m.L_q * i_q
+        v_q = m.R_s * i_q + w * (m.L_d * i_d + m.psi_m)
+        T = 1.5 * m.pole_pairs * (m.psi_m * i_q + (m.L_d - m.L_q) * i_d * i_q)
+        ok = v_d**2 + v_q**2 <= m.V_max**2
+        out.append(sign * np.max(np.where(ok, sign * T, -np.inf)) if ok.any() else 0.0)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("machine", [ipm(0.0), ipm(0.02), spm(R=0.87e-3), spm(R=3e-3, psi=0.02)], ids=["ipm", "ipm-R", "spm-R", "spm-R-inner"])
+@pytest.mark.parametrize("sign", [1, -1])
+def test_envelope_against_brute_force(machine, sign):
+    """Within 0.2 % of an independent search over the current disc (R_s > 0, L_d != L_q)."""
+    speed = np.linspace(200 * RPM, machine.speed_max, 12)
+    e = envelope(machine, speed, sign=sign)
+    ref = brute_force_envelope(machine, speed, sign)
+    assert np.all(e.mode > 0)
+    np.testing.assert_allclose(e.torque, ref, rtol=2e-3, atol=1e-3)
+    # the search cannot beat the solver: the solver is the optimum, the grid lies inside
+    assert np.all(sign * e.torque >= sign * ref - 1e-9 * abs(ref).max())
+
+
+def test_ipm_has_all_three_modes():
+    m = ipm(0.02)
+    e = envelope(m, np.linspace(0, m.speed_max, 300))
+    assert set(np.unique(e.mode)) == {1, 2, 3}
+    assert np.all(np.diff(e.mode) >= 0)
+    # MTPA at low speed has negative i_d for a salient machine (L_q > L_d)
+    assert e.i_d[0] < 0
+
+
+@pytest.mark.parametrize("machine", [ipm(0.02), spm(R=0.87e-3)], ids=["ipm", "spm"])
+def test_minimum_current_points(machine):
+    """At every feasible point: the torque is met, the voltage limit holds, the current is
+    within the limit, and no point of the same torque on a fine search of the voltage-feasible
+    region has less current (brute force along the torque curve, 0.1 %)."""
+    speed = np.linspace(0, machine.speed_max, 41)
+    torque = np.linspace(-1, 1, 41) * 0.98 * np.nanmax(envelope(machine, 0.0).torque)
+    W, T = np.meshgrid(speed, torque, indexing="ij")
+    op = operating_points(machine, W, T)
+    f = op.feasible
+    assert f.mean() > 0.3
+    shaft = op.torque_em - op.p_iron / np.where(W > 0, W, 1)
+    np.testing.assert_allclose(shaft[f], T[f], rtol=1e-9, atol=1e-9 * abs(T).max())
+    v = np.hypot(op.v_d, op.v_q)
+    assert np.all(v[f] <= machine.V_max * (1 + 1e-9))
+    assert np.all(op.current[f] <= machine.i_max * (1 + 1e-9))
+    # brute force: on the torque curve i_q(i_d), the smallest current meeting the voltage limit
+    rng = np.random.default_rng(1)
+    for k in rng.choice(np.flatnonzero(f.ravel()), 40, replace=False):
+        w, t = W.ravel()[k], T.ravel()[k]
+        i_d = np.linspace(-machine.i_max * 1.2, machine.i_max * 0.2, 200001)
+        den = 1.5 * machine.pole_pairs * (machine.psi_m + (machine.L_d - machine.L_q) * i_d)
+        i_q = t / den
+        we = machine.pole_pairs * w
+        ok = (machine.R_s * i_d - we * machine.L_q * i_q) ** 2 + (machine.R_s * i_q + we * (machine.L_d * i_d + machine.psi_m)) ** 2 <= machine.V_max**2
+        best = np.min(np.hypot(i_d, i_q)[ok])
+        assert op.current.ravel()[k] == pytest.approx(best, rel=1e-3, abs=1e-3 * machine.i_max)
+
+
+def test_points_beyond_the_envelope_are_infeasible():
+    m = spm(R=0.87e-3)
+    speed = np.linspace(0, m.speed_max, 30)
+    e = envelope(m, speed)
+    op = operating_points(m, speed, e.torque * 1.01)
+    assert not op.feasible.any()
+    op = operating_points(m, speed, e.torque * 0.99)
+    assert op.feasible.all()
+
+
+def test_voltage_ellipse_is_on_the_limit():
+    m = ipm(0.02)
+    for s in (1000 * RPM, 9000 * RPM):
+        i_d, i_q = voltage_ellipse(m, s)
+        w = m.pole_pairs * s
+        v = np.hypot(m.R_s * i_d - w * m.L_q * i_q, m.R_s * i_q + w * (m.L_d * i_d + m.psi_m))
+        np.testing.assert_allclose(v, m.V_max, rtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def seed_machine():
+    spec, _ = load_spec(EXAMPLES / "seed_table_3_10.yaml")
+    return dq_machine_from_params(spec)
+
+
+def test_seed_table_3_10_reproduction(seed_machine):
+    """Table 3.10 converted (L' = 3/2 x 0.017 mH, psi_m = 28.1 mWb), 48 V with the seed's
+    (V_DC/2)/sqrt(3/2), R_s = 0.87 mOhm of Table 3.14:
+    peak torque 93 N m within 1 %, torque at 14000 rpm 21 N m within 5 %, maximum power
+    31 kW within 3 %, continuous torque at 251 A rms 30 N m within 2 %."""
+    m = seed_machine
+    speed = np.linspace(0, m.speed_max, 1401)
+    e = envelope(m, speed)
+    assert np.max(e.torque) == pytest.approx(93, rel=0.01)
+    assert e.torque[-1] == pytest.approx(21, rel=0.05)  # 20.88
+    assert np.max(e.power) == pytest.approx(31e3, rel=0.03)  # 30.6 kW
+    cont = envelope(m, speed, np.sqrt(2) * 251)
+    assert np.max(cont.torque) == pytest.approx(30, rel=0.02)
+
+
+def test_seed_base_speed(seed_machine):
+    """The transient base speed is 2350 rpm in the seed, read from its circle diagram, which
+    neglects R_s (eq 3.73): 2355 rpm here with R_s = 0 (within 2 %). With the resistance
+    (eq 3.71) the MTPA point meets the voltage limit at 2272 rpm, 3.3 % lower: the 1 V drop
+    across 0.87 mOhm at 1102 A is 5 % of the 19.6 V available."""
+    m0 = DQMachine(**{**seed_machine.__dict__, "R_s": 0.0})
+    assert base_speed(m0) / RPM == pytest.approx(2350, rel=0.02)
+    assert base_speed(seed_machine) / RPM == pytest.approx(2272, rel=2e-3)
+    e = envelope(seed_machine, np.array([0.99, 1.01]) * base_speed(seed_machine))
+    assert e.mode.tolist() == [1, 2]

@@ -75,6 +75,7 @@ def build_maps(
     grid = {
         "i_d": op.i_d * nan,
         "i_q": op.i_q * nan,
+        "i_phase_peak": current * nan,
         "i_phase_rms": current / np.sqrt(2) * nan,  # eq 3.89 (amplitude-invariant)
         "current_density": J_peak / 1e6 * current / machine.i_max * nan,
         "v_d": op.v_d * nan,

@@ -19,6 +19,7 @@ SCHEMA_VERSION = "1.0"
 GRID_FIELDS = {
     "i_d": ("A", "d-axis current, peak, amplitude-invariant dq frame"),
     "i_q": ("A", "q-axis current, peak, amplitude-invariant dq frame"),
+    "i_phase_peak": ("A", "phase current amplitude, peak (sqrt(i_d^2 + i_q^2))"),
     "i_phase_rms": ("A", "phase current, rms"),
     "current_density": ("A/mm^2", "conductor current density, rms"),
     "v_d": ("V", "d-axis voltage, peak, amplitude-invariant dq frame"),

@@ -47,7 +47,7 @@ __all__ = [
     "characteristic_current",
 ]
 
-NEWTON_STEPS = 12  # quadratic convergence from the R_s = 0 guess: 1e-14 in 4-6 steps
+NEWTON_STEPS = 8  # quadratic convergence from the R_s = 0 guess: 1e-14 in 4-6 steps
 TOL = 1e-9  # relative residual accepted as converged
 
 

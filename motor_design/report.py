@@ -250,6 +250,28 @@ def _maps_section(res) -> list[str]:
     return out
 
 
+def _models_section(res) -> list[str]:
+    rows = []
+    if res.geometry is not None:
+        rows += [
+            ["sizing", "Hanselman magnetic circuit, seed eqs 3.29-3.52 (R_si = R_ro + g, tau_s = R_si theta_s); rotor radius by brentq"],
+            ["winding factor", "star of slots over the actual double-layer layout (not eq 3.53)"],
+            ["psi_m", "k_w1 N_ph B_g1 D L / p with B_g1 = (4/pi) B_g sin(alpha_m pi/2) (seed eqs 3.23-3.24)"],
+            ["L_d = L_q, air gap", "winding functions of the layout, gap k_c (g + l_m/mu_r) (Lipo 2012, ch. 2)"],
+            ["slot and tooth-tip leakage", "permeance factors of Pyrhonen et al. 2008, sec 4.3 (tooth tip eq 4.63 with g + l_m/mu_r)"],
+            ["end winding", "circular loop mu_0 N^2 r (ln(8r/a) - 7/4) per tooth coil (Grover 1946)"],
+            ["R_s", "seed eq 3.94; end turn pi/2 (w_tb + w_c) per end; copper 1.72e-8 Ohm m, +0.393 %/K"],
+            ["turns", "largest N/a not above the ratio that puts (0, i_max) on the voltage limit at the base speed"],
+        ]  # fmt: skip
+    if res.maps is not None:
+        rows += [
+            ["field weakening", "dq model with R_s (eq 3.71); MTPA / current+voltage / MTPV by CasADi Newton on the optimality conditions"],
+            ["iron loss", "Bertotti k_h B^alpha f + k_e B^2 f^2 + k_a B^1.5 f^1.5 (eq 3.92), teeth and yoke, B scaled by the air-gap flux linkage"],
+            ["DC current", "3/2 (v_d i_d + v_q i_q) / V_DC (eq 3.91), ideal inverter"],
+        ]  # fmt: skip
+    return ["## Models and sources", ""] + _table(["quantity", "model"], rows) if rows else []
+
+
 def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
     """A readable report of the design stages run."""
     sp, r = res.spec, res.requirements
@@ -374,6 +396,7 @@ def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
                   f"active parts is {_pct(res.mesh.mass, 26.0)} against it.", ""]  # fmt: skip
     if res.maps is not None:
         lines += _maps_section(res)
+    lines += _models_section(res)
     if figure_names:
         lines += ["## Figures", ""] + [f"![{n}]({n})" for n in figure_names] + [""]
     return "\n".join(lines)

@@ -280,6 +280,14 @@ class MapsSpec(_Model):
         ),
     )  # fmt: skip
 
+    def check_peak(self, peak: float, section: str) -> None:
+        """The envelopes' current densities must not exceed the peak that sets i_max."""
+        if self.current_densities is not None and max(self.current_densities) > peak * (1 + 1e-12):
+            raise ValueError(
+                f"maps.current_densities_A_mm2 = {max(self.current_densities) / 1e6:g}: allowed up to "
+                f"{section}.current_density_peak_A_mm2 = {peak / 1e6:g}"
+            )
+
     def current_density_list(self, peak: float) -> list[float]:
         """The envelope current densities [A/m^2]: as given, or the default up to ``peak``."""
         if self.current_densities is not None:
@@ -306,12 +314,7 @@ class Spec(_Model):
                 f"duty.rear_ratio = {self.duty.rear_ratio:g} must be one of rear_ratio_candidates "
                 f"{self.duty.rear_ratio_candidates}"
             )
-        peak = self.motor.current_density_peak
-        if self.maps.current_densities is not None and max(self.maps.current_densities) > peak * (1 + 1e-12):
-            raise ValueError(
-                f"maps.current_densities_A_mm2 = {max(self.maps.current_densities) / 1e6:g}: allowed up to "
-                f"motor.current_density_peak_A_mm2 = {peak / 1e6:g}"
-            )
+        self.maps.check_peak(self.motor.current_density_peak, "motor")
         return self
 
 
@@ -375,12 +378,7 @@ class MachineSpec(_Model):
 
     @model_validator(mode="after")
     def _check(self):
-        peak = self.machine.current_density_peak
-        if self.maps.current_densities is not None and max(self.maps.current_densities) > peak * (1 + 1e-12):
-            raise ValueError(
-                f"maps.current_densities_A_mm2 = {max(self.maps.current_densities) / 1e6:g}: allowed up to "
-                f"machine.current_density_peak_A_mm2 = {peak / 1e6:g}"
-            )
+        self.maps.check_peak(self.machine.current_density_peak, "machine")
         return self
 
 

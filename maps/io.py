@@ -88,6 +88,13 @@ def _write_thermal(f, th: ThermalMaps, gs, gt):
     for k, v in th.attrs.items():
         t.attrs[k] = _attr(v)
     _dataset(t, "points", th.points, "rad/s, N m", "study points simulated (speed, torque)")
+    for name, units, long_name in (
+        ("continuous_torque_max", "N m", "largest motoring torque within the steady temperature limits"),
+        ("continuous_torque_min", "N m", "largest generating torque within the steady temperature limits"),
+        ("peak_hold_time", "s", "time the peak envelope can be held from the no-load state"),
+    ):
+        if getattr(th, name) is not None:
+            _dataset(t, name, getattr(th, name), units, long_name, (gs,))
     for part in ("winding", "magnet"):
         sub = t.create_group(part)
         # scales live in /grid; attach them across groups (HDF5 allows it)
@@ -149,6 +156,7 @@ class MotorMaps:
                     winding_K=t["winding/K"][()], winding_tau=t["winding/tau"][()],
                     magnet_K=t["magnet/K"][()], magnet_tau=t["magnet/tau"][()],
                     attrs={k: t.attrs[k] for k in t.attrs},
+                    **{k: t[k][()] for k in ("continuous_torque_max", "continuous_torque_min", "peak_hold_time") if k in t},
                 )  # fmt: skip
         self._k_peak = int(np.argmin(np.abs(self.current_density - self.current_density_peak)))
         self._interp = {}

@@ -53,6 +53,9 @@ class ThermalMaps:
     magnet_K: np.ndarray
     magnet_tau: np.ndarray
     attrs: dict = field(default_factory=dict)  # coolant_inlet, coolant_flow, limit_winding, limit_magnet
+    continuous_torque_max: np.ndarray | None = None  # (n_speed,) N m within the steady limits
+    continuous_torque_min: np.ndarray | None = None
+    peak_hold_time: np.ndarray | None = None  # (n_speed,) s the peak envelope can be held
 
 
 @dataclass

@@ -319,3 +319,51 @@ def optimise_magnet_length(inp: SizingInputs, geom: Geometry, layout: WindingLay
     l_m = brentq(mismatch, lo, hi, xtol=1e-12, rtol=1e-12)
     new = with_magnet_length(inp, l_m)
     return new, machine_geometry(new, geom.R_ro, geom.L, stator=geom)
+
+
+def magnet_eddy_loss(geom: Geometry, layout: WindingLayout, turns_series: float, resistivity: float,
+                     recoil_permeability: float, speed, current, harmonics: int = 30):  # fmt: skip
+    """Magnet eddy loss [W] at ``speed`` [rad/s] and peak ``current`` [A] from the stator MMF
+    space harmonics: a rough estimate for unsegmented magnets.
+
+    Each harmonic of nu pole pairs has the amplitude B_nu = mu_0 (3/2)(4/pi) k_w,nu N_ph i /
+    (2 nu g_e) per peak ampere; it turns forward or backward (from the phase sequence of its
+    EMFs) and the rotor sees it at |p -/+ nu| w_m. In a magnet of width b = alpha_m tau_p
+    (less if the harmonic's half wavelength is shorter) the classical loss density is
+    sigma w^2 B^2 b^2 / 24 (thin-plate formula) times the skin-effect factor
+    F(x) = (3/x)(sinh x - sin x)/(cosh x - cos x), x = b / delta (Lammeraner and Stafl, "Eddy
+    Currents", 1964), with the skin
+    depth at each slip frequency; an upper estimate, the eddy currents' reaction on the gap
+    field being neglected otherwise.
+    """
+    speed, current = np.broadcast_arrays(np.asarray(speed, float), np.asarray(current, float))
+    p = layout.pole_pairs
+    g_e = effective_gap(geom, recoil_permeability)
+    theta = 2 * np.pi * np.arange(layout.slots) / layout.slots
+    c = layout.slot_conductors()
+    b = geom.alpha_m * geom.theta_p * geom.R_ro
+    volume = geom.alpha_m * np.pi * (geom.R_ro**2 - (geom.R_ro - geom.l_m) ** 2) * geom.L
+    sigma = 1 / resistivity
+    total = np.zeros(speed.shape)
+    for nu in range(1, harmonics * p + 1):
+        if nu == p:
+            continue
+        e = np.exp(-1j * nu * theta) @ c  # EMF phasors of the three phases for harmonic nu
+        if abs(e[0]) < 1e-9 * np.abs(c[:, 0]).sum():
+            continue
+        ratio = e[1] / e[0]
+        if np.isclose(ratio, np.exp(-2j * np.pi / 3), atol=1e-6):
+            slip = abs(p - nu)
+        elif np.isclose(ratio, np.exp(2j * np.pi / 3), atol=1e-6):
+            slip = p + nu
+        else:
+            continue  # pulsating triplen: no net rotating field from balanced currents
+        kw = float(layout.winding_factor(nu))
+        B = MU_0 * 1.5 * 4 / np.pi * kw * turns_series * current / (2 * nu * g_e)
+        b_eff = min(b, np.pi * geom.R_ro / nu)
+        w = slip * speed
+        delta = np.sqrt(2 * resistivity / (np.maximum(w, 1e-9) * MU_0 * recoil_permeability))
+        x = np.minimum(b_eff / delta, 50.0)
+        F = np.where(x < 1e-3, 1.0, 3 / np.maximum(x, 1e-3) * (np.sinh(x) - np.sin(x)) / (np.cosh(x) - np.cos(x) + 1e-300))
+        total += volume * sigma * w**2 * B**2 * b_eff**2 / 24 * F
+    return total

@@ -30,7 +30,7 @@ from .winding import WindingLayout
 
 __all__ = ["DesignResult", "run_design", "STAGES", "MACHINE_STAGES", "dq_machine_from_design", "dq_machine_from_params"]
 
-STAGES = ("requirements", "sizing", "winding", "geometry", "maps")
+STAGES = ("requirements", "sizing", "winding", "geometry", "maps", "thermal")
 MACHINE_STAGES = ("machine", "maps")
 
 
@@ -52,6 +52,9 @@ class DesignResult:
     mesh: MachineMesh | None = None
     machine: DQMachine | None = None
     maps: OperatingMaps | None = None
+    thermal: object | None = None  # thermal.stage.ThermalResult
+    demag: list = field(default_factory=list)  # thermal.ratings.DemagCheck
+    thermal_reference: dict = field(default_factory=dict)  # comparison points
     stages_run: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
 
@@ -260,8 +263,153 @@ def run_design(
 
     res.machine = dq_machine_from_design(res)
     _run_maps(res, progress)
-    done("maps")
+    if done("maps"):
+        return res
+
+    progress("thermal")
+    _run_thermal(res)
+    done("thermal")
     return res
+
+
+def thermal_data_from_design(res: "DesignResult"):
+    """What the thermal network needs from a designed machine."""
+    from thermal.network import MachineThermalData
+
+    g, e, mesh, m = res.geometry, res.parameters, res.mesh, res.machine
+    w_c = float(g.slot_width(g.R_sb - g.d_3 / 2)) / 2
+    cu_total = mesh.masses()["coils"]
+    active = cu_total * g.L / (g.L + e.end_turn_length)
+    return MachineThermalData(
+        slots=g.slots, R_ro=g.R_ro, R_ri=g.R_ri, R_si=g.R_si, R_sb=g.R_sb, R_so=g.R_so, L=g.L, g=g.g, l_m=g.l_m,
+        w_tb=g.w_tb, w_bi=g.w_bi, d_3=g.d_3, A_s=g.A_s, w_c=w_c, alpha_m=g.alpha_m, l_et=e.end_turn_length,
+        packing_factor=g.packing_factor, k_steel=res.spec.motor.steel_material().conductivity_thermal,
+        stacking_factor=g.stacking_factor, mass_teeth=m.mass_teeth, mass_yoke=m.mass_yoke,
+        mass_magnets=mesh.masses()["magnets"], mass_rotor_core=mesh.masses()["rotor_core"],
+        mass_shaft=mesh.masses()["shaft"], mass_copper_active=active, mass_copper_end=cu_total - active,
+    )  # fmt: skip
+
+
+def cooling_data(spec) -> "object":
+    from thermal.network import CoolingData
+
+    c = spec.cooling
+    return CoolingData(
+        coolant_inlet_C=c.coolant_inlet_C, coolant_flow=c.coolant_flow, ambient_air_C=c.ambient_air_C,
+        winding_limit_C=c.winding_limit_C, magnet_limit_C=c.magnet_limit_C, housing_thickness=c.housing_thickness,
+        jacket_channel_width=c.jacket_channel_width, jacket_channel_height=c.jacket_channel_height,
+        jacket_coverage=c.jacket_coverage, air_speed=c.air_speed_m_s, emissivity=c.emissivity,
+        resin_conductivity=c.resin_conductivity_W_mK, liner_thickness=c.liner_thickness,
+        liner_conductivity=c.liner_conductivity_W_mK, interface_gap=c.interface_gap,
+        bearing_resistance=c.bearing_resistance_K_W,
+    )  # fmt: skip
+
+
+def _run_thermal(res: "DesignResult") -> None:
+    from thermal.network import build_network
+    from thermal.ratings import demagnetization_check
+    from thermal.stage import run_thermal
+
+    from .parameters import magnet_eddy_loss
+
+    sp, m, mp, g, e = res.spec, res.machine, res.maps, res.geometry, res.parameters
+    net = build_network(thermal_data_from_design(res), cooling_data(sp))
+    W, T = np.meshgrid(mp.speed, mp.torque, indexing="ij")
+    if sp.cooling.magnet_loss_model == "harmonic_estimate":
+        mag = res.sizing_inputs.magnet
+        current = np.nan_to_num(mp.grid["i_phase_peak"])
+        p_mag = magnet_eddy_loss(g, res.layout, e.turns_series, mag.resistivity, mag.recoil_permeability, W, current)
+    else:
+        p_mag = np.zeros_like(W)
+    mp.grid["p_magnet"] = np.where(mp.feasible, p_mag, np.nan)
+    bt, by = m.mass_teeth * m.B_teeth**2, m.mass_yoke * m.B_yoke**2
+    c = sp.cooling
+    attrs = dict(coolant_inlet=c.coolant_inlet_C, coolant_flow=c.coolant_flow * 60e3, ambient_air=c.ambient_air_C,
+                 coolant_inlet_units="degC", coolant_flow_units="l/min", magnet_loss_model=c.magnet_loss_model,
+                 K_reference="total loss of the map (copper at the map's reference temperature + iron + magnet)")  # fmt: skip
+    res.thermal = run_thermal(
+        net, mp, p_mag, bt / (bt + by), e.resistance_temperature_C, c.winding_limit_C, c.magnet_limit_C, attrs,
+        start_C=c.start_temperature_C,
+    )  # fmt: skip
+    mp.thermal = res.thermal.maps
+    # demagnetization: deepest field weakening of the peak envelope, at the magnet limit and at
+    # the magnet's steady temperature of the hottest continuous point
+    from .field_weakening import envelope
+
+    env = envelope(m, mp.speed)
+    i_d = float(np.min(env.i_d))
+    mag = res.sizing_inputs.magnet
+    args = dict(i_d=i_d, remanence=mag.remanence, temp_coeff_Br=mag.temp_coeff_Br, coercivity_intrinsic=mag.coercivity_intrinsic,
+                temp_coeff_HcJ=mag.temp_coeff_HcJ, recoil_permeability=mag.recoil_permeability, magnet_length=g.l_m,
+                gap_carter=g.k_c * g.g, concentration_factor=g.C_phi, winding_factor=g.k_w1, turns_series=e.turns_series,
+                pole_pairs=e.pole_pairs)  # fmt: skip
+    res.demag = [demagnetization_check(t, **args) for t in (20.0, c.magnet_limit_C)]
+    res.thermal_reference = _thermal_reference_points(res, net)
+
+
+def _thermal_reference_points(res: "DesignResult", net) -> dict:
+    """The seed's critical continuous point (30 N m at 3000 rpm, Table 3.14) and this
+    machine's most stressed continuous point (continuous torque at its continuous base speed)."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    from maps.io import _fill_along_torque
+    from thermal.identify import hot_spot, identify
+    from thermal.network import IDX
+    from thermal.solve import Losses, steady_state
+    from thermal.stage import point_transient
+
+    from .field_weakening import base_speed
+
+    mp, sp, e = res.maps, res.spec, res.parameters
+    ref_C = e.resistance_temperature_C
+    bt, by = res.machine.mass_teeth * res.machine.B_teeth**2, res.machine.mass_yoke * res.machine.B_yoke**2
+    f_t = bt / (bt + by)
+
+    def losses_at(speed, torque):
+        pts = np.array([[speed, torque]])
+        val = {k: float(RegularGridInterpolator((mp.speed, mp.torque), _fill_along_torque(np.where(mp.feasible, mp.grid[k], np.nan)))(pts)[0])
+               for k in ("p_copper", "p_iron", "p_magnet")}  # fmt: skip
+        return val
+
+    kc = mp.envelope_row(mp.current_density_continuous)
+    i_cont = res.machine.i_max * mp.current_density_continuous / mp.current_density_peak
+    w_c = base_speed(res.machine, i_cont)
+    t_c = float(np.interp(w_c * 0.999, mp.envelope_speed, np.nan_to_num(mp.envelope["torque_max"][kc])))
+    out = {}
+    points = [("stressed", "most stressed continuous point of this machine (continuous torque at its continuous base speed)", w_c, t_c)]
+    if (res.geometry.poles, res.geometry.slots, sp.supply.dc_voltage) == (4, 6, 48.0):  # the seed's machine family
+        points.insert(0, ("seed_point", "seed's critical continuous point (Table 3.14)", 3000 * np.pi / 30, 30.0))
+    for key, label, speed, torque in points:
+        if torque > float(np.interp(speed, mp.envelope_speed, np.nan_to_num(mp.envelope["torque_max"][mp.envelope_row(mp.current_density_peak)]))):
+            continue
+        L = losses_at(speed, torque)
+        los = Losses(np.array([L["p_copper"]]), np.array([L["p_iron"]]), np.array([L["p_magnet"]]), f_t, ref_C)
+        T = steady_state(net, np.array([speed]), los)
+        st = identify(net, np.array([[speed]]), np.array([[torque]]), Losses(*(x[:, None] for x in (los.copper, los.iron, los.magnet)), f_t, ref_C))
+        zero = Losses(np.zeros(1), np.zeros(1), np.zeros(1), f_t, ref_C)
+        T0 = steady_state(net, np.array([speed]), zero)
+        tau_max = float(np.nanmax([st.tau["winding"][0, 0], st.tau["magnet"][0, 0]]))
+        times, hot, mag = point_transient(net, speed, los, 5 * tau_max)
+        out[key] = dict(
+            label=label, speed=speed, torque=torque, loss=float(los.total[0]), **L,
+            steady_winding=float(hot_spot(net, T, los.copper, ref_C)[0]), steady_magnet=float(T[0, IDX["magnets"]]),
+            K_winding=float(st.K["winding"][0, 0]), tau_winding=float(st.tau["winding"][0, 0]),
+            K_magnet=float(st.K["magnet"][0, 0]), tau_magnet=float(st.tau["magnet"][0, 0]),
+            base_winding=float(hot_spot(net, T0, 0.0, ref_C)[0]), base_magnet=float(T0[0, IDX["magnets"]]),
+            times=times, hot_spot=hot, magnet=mag,
+        )  # fmt: skip
+    if "seed_point" in out:
+        pt = out["seed_point"]
+        out["seed_point"]["explanation"] = (
+            f"The seed's Motor-CAD model gives 160 degC (winding) and 72 degC (magnet) at this point; the network here gives "
+            f"{pt['steady_winding']:.0f} and {pt['steady_magnet']:.0f} degC for {pt['loss']:.0f} W of loss. The seed states "
+            "neither its losses at the point nor its housing, jacket, impregnation and interface data; a 110 K winding rise "
+            "for the about 200 W that its 0.87 mOhm and 251 A give implies about 0.5 K/W from winding to coolant, where this "
+            f"network has {pt['K_winding']:.2f} K/W (impregnated slot of {net.details['k_winding_equivalent']:.2f} W/(m K), "
+            "0.03 mm interface gaps, a water jacket of several kW/(m^2 K)). The machine also differs: D_ro is the Hanselman "
+            "74 mm, not the seed's FEM-corrected 72 mm."
+        )
+    return out
 
 
 def rpm(speed_rad_s):

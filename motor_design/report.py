@@ -201,6 +201,8 @@ def figures(res) -> dict[str, bytes]:
     if res.maps is not None:
         out["fig_3_22_circle_diagram.png"] = fig_circle_diagram(res)
         out.update(map_figures(res.maps))
+    if res.thermal is not None:
+        out.update(_thermal_figures(res))
     return out
 
 
@@ -396,7 +398,116 @@ def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
                   f"active parts is {_pct(res.mesh.mass, 26.0)} against it.", ""]  # fmt: skip
     if res.maps is not None:
         lines += _maps_section(res)
+    if res.thermal is not None:
+        lines += _thermal_section(res)
     lines += _models_section(res)
     if figure_names:
         lines += ["## Figures", ""] + [f"![{n}]({n})" for n in figure_names] + [""]
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- thermal
+
+
+def _thermal_figures(res) -> dict[str, bytes]:
+    from thermal.identify import hot_spot  # noqa: F401
+    from thermal.stage import point_transient
+
+    th, mp = res.thermal, res.maps
+    out = {}
+    # Fig 3.33: study points on the envelope
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    kp = mp.envelope_row(mp.current_density_peak)
+    ax.plot(mp.speed * RPM, mp.envelope["torque_max"][kp], "k", lw=1.5, label="peak envelope")
+    ax.plot(mp.speed * RPM, mp.envelope["torque_min"][kp], "k", lw=1.5)
+    ax.plot(mp.speed * RPM, th.continuous_torque_max, "C3", lw=2, label="thermal continuous limit")
+    ax.plot(mp.speed * RPM, th.continuous_torque_min, "C3", lw=2)
+    pts = th.maps.points
+    ax.plot(pts[:, 0] * RPM, pts[:, 1], "o", ms=4, color="C0", label="study points")
+    ax.set_xlabel("speed [rpm]")
+    ax.set_ylabel("torque [N m]")
+    ax.set_title("Thermal study points (seed Fig 3.33) and the continuous rating")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    out["fig_3_33_study_points.png"] = _png(fig)
+    # Fig 3.35: winding K and tau maps
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
+    for a, data, label in ((ax[0], th.maps.winding_K, "K [K/W]"), (ax[1], th.maps.winding_tau / 60, "tau [min]")):
+        cs = a.contourf(mp.speed * RPM, mp.torque, data.T, levels=20, cmap="viridis")
+        fig.colorbar(cs, ax=a, label=label)
+        a.set_xlabel("speed [rpm]")
+        a.set_ylabel("torque [N m]")
+        a.set_facecolor("0.85")
+    ax[0].set_title("Winding hot spot: thermal gain K (seed Fig 3.35a)")
+    ax[1].set_title("Winding hot spot: time constant (seed Fig 3.35b)")
+    out["fig_3_35_K_tau.png"] = _png(fig)
+    # Fig 3.34: transient of the most stressed continuous point
+    pt = res.thermal_reference.get("stressed")
+    if pt is not None:
+        t, hot, mag = pt["times"], pt["hot_spot"], pt["magnet"]
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        ax.plot(t / 60, hot, "C3", label="winding hot spot (network)")
+        ax.plot(t / 60, mag, "C0", label="magnet (network)")
+        for part, colour in (("winding", "C3"), ("magnet", "C0")):
+            K, tau, T0 = pt[f"K_{part}"], pt[f"tau_{part}"], pt[f"base_{part}"]
+            ax.plot(t / 60, T0 + K * pt["loss"] * (1 - np.exp(-t / tau)), ls="--", color=colour, label=f"first order, {part}")
+        ax.axhline(res.spec.cooling.winding_limit_C, color="C3", lw=0.8, ls=":")
+        ax.axhline(res.spec.cooling.magnet_limit_C, color="C0", lw=0.8, ls=":")
+        ax.set_xlabel("time [min]")
+        ax.set_ylabel("temperature [degC]")
+        ax.set_title(f"{pt['torque']:.0f} N m at {pt['speed'] * RPM:.0f} rpm from the no-load state (seed Fig 3.34)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        out["fig_3_34_transient.png"] = _png(fig)
+    del point_transient
+    return out
+
+
+def _thermal_section(res) -> list[str]:
+    th, sp = res.thermal, res.spec
+    st = th.study
+    net = th.network
+    lines = ["## Thermal (seed 3.6)", ""]
+    lines += [f"Lumped network of {net.n} nodes built from the geometry ({', '.join(__import__('thermal.network', fromlist=['NODES']).NODES)}), "
+              f"coolant {sp.cooling.coolant_inlet_C:g} degC at {sp.cooling.coolant_flow * 60e3:g} l/min "
+              f"(water-side h = {net.details['h_water']:.0f} W/(m^2 K), Re = {net.details['Re_water']:.0f}), "
+              f"air {sp.cooling.ambient_air_C:g} degC; equivalent slot conductivity {net.details['k_winding_equivalent']:.2f} W/(m K). "
+              f"Magnet loss model: {sp.cooling.magnet_loss_model}.", ""]  # fmt: skip
+    for ref in ("seed_point", "stressed"):
+        pt = res.thermal_reference.get(ref)
+        if pt is None:
+            continue
+        lines += [f"- {pt['label']}: {pt['torque']:.1f} N m at {pt['speed'] * RPM:.0f} rpm, losses {pt['loss']:.0f} W "
+                  f"(copper {pt['p_copper']:.0f}, iron {pt['p_iron']:.0f}, magnet {pt['p_magnet']:.0f}); steady winding hot spot "
+                  f"{pt['steady_winding']:.0f} degC, magnet {pt['steady_magnet']:.0f} degC"
+                  + (f" (seed Table 3.14: 160 and 72 degC)" if ref == "seed_point" else "")]  # fmt: skip
+    if "seed_point" in res.thermal_reference:
+        lines += ["", res.thermal_reference["seed_point"]["explanation"]]
+    fit_w, fit_m = np.nanmax(st.fit_error["winding"]), np.nanmax(st.fit_error["magnet"])
+    lines += ["", f"First-order fits at {st.K['winding'].size} study points: winding K {np.nanmin(st.K['winding']):.3f}-"
+              f"{np.nanmax(st.K['winding']):.3f} K/W, tau {np.nanmin(st.tau['winding']) / 60:.1f}-{np.nanmax(st.tau['winding']) / 60:.1f} min; "
+              f"magnet K {np.nanmin(st.K['magnet']):.4f}-{np.nanmax(st.K['magnet']):.4f} K/W, tau "
+              f"{np.nanmin(st.tau['magnet']) / 60:.1f}-{np.nanmax(st.tau['magnet']) / 60:.1f} min. Largest gap between the "
+              f"network and the first-order model: {100 * fit_w:.0f} % (winding), {100 * fit_m:.0f} % (magnet) of the "
+              "steady rise; the worst are the low-torque points where the iron heats the winding through the teeth (a "
+              "two-time-constant response).", ""]  # fmt: skip
+    mp = res.maps
+    idx = [0, len(mp.speed) // 4, len(mp.speed) // 2, 3 * len(mp.speed) // 4, len(mp.speed) - 1]
+    rows = [[f"{mp.speed[k] * RPM:.0f}", f"{th.continuous_torque_max[k]:.1f}", f"{th.continuous_torque_min[k]:.1f}",
+             f"{th.peak_torque[k]:.1f}", "inf" if np.isinf(th.peak_hold_time[k]) else f"{th.peak_hold_time[k]:.0f}"] for k in idx]  # fmt: skip
+    lines += _table(["speed rpm", "continuous motoring N m", "continuous generating N m", "peak N m", "peak hold s"], rows)
+    zero = np.flatnonzero((th.continuous_torque_max <= 0) & (mp.speed > 0))
+    if zero.size:
+        k = zero[0]
+        j = int(np.argmin(np.abs(mp.torque)))
+        g = mp.grid
+        parts = {n: float(np.nan_to_num(g[n][k, j])) for n in ("p_copper", "p_iron", "p_magnet") if n in g}
+        lines += [f"From {mp.speed[k] * RPM:.0f} rpm on there is no continuous rating: at zero torque the machine already "
+                  f"dissipates {sum(parts.values()):.0f} W (copper {parts.get('p_copper', 0):.0f} W from the field-weakening "
+                  f"current i_d = {g['i_d'][k, j]:.0f} A, iron {parts.get('p_iron', 0):.0f} W, magnet "
+                  f"{parts.get('p_magnet', 0):.0f} W), which holds the winding or the magnet above its limit.", ""]  # fmt: skip
+    for d in res.demag:
+        lines += [f"Demagnetization at {d.temperature_C:.0f} degC with i_d = {d.i_d:.0f} A (deepest field weakening): "
+                  f"B_m = {d.B_m:.2f} T, H_m = {d.H_m / 1e3:.0f} kA/m against a knee at {d.H_knee / 1e3:.0f} kA/m: "
+                  f"{'safe' if d.safe else 'IRREVERSIBLE DEMAGNETIZATION'} (H_m / H_knee = {d.margin:.2f})."]  # fmt: skip
+    return lines + [""]

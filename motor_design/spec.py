@@ -244,6 +244,24 @@ class CoolingSpec(_Model):
     ambient_air_C: float = Field(ge=-40, le=150)
     winding_limit_C: float = Field(gt=0, le=300)
     magnet_limit_C: float = Field(gt=0, le=300)
+    # constructional values of the thermal network (defaults: see thermal.network.CoolingData)
+    housing_thickness: Millimetre = Field(10.0, alias="housing_thickness_mm", gt=0, le=100)
+    jacket_channel_width: Millimetre = Field(10.0, alias="jacket_channel_width_mm", gt=0, le=100)
+    jacket_channel_height: Millimetre = Field(6.0, alias="jacket_channel_height_mm", gt=0, le=100)
+    jacket_coverage: float = Field(0.8, gt=0, le=1, description="Share of the stack length the jacket covers.")
+    air_speed_m_s: float = Field(5.0, gt=0, le=100, description="Air speed along the housing.")
+    emissivity: float = Field(0.9, ge=0, le=1)
+    resin_conductivity_W_mK: float = Field(0.2, gt=0, le=10, description="Impregnation resin.")
+    liner_thickness: Millimetre = Field(0.3, alias="liner_thickness_mm", gt=0, le=5)
+    liner_conductivity_W_mK: float = Field(0.2, gt=0, le=10)
+    interface_gap: Millimetre = Field(0.03, alias="interface_gap_mm", gt=0, le=1, description="Equivalent air gap of press fits.")
+    bearing_resistance_K_W: float = Field(0.5, gt=0, le=100, description="Thermal resistance of one bearing.")
+    magnet_loss_model: Literal["harmonic_estimate", "none"] = Field(
+        "harmonic_estimate", description="Magnet eddy loss from the MMF harmonics (an upper estimate) or none."
+    )
+    start_temperature_C: float | None = Field(
+        None, ge=-40, le=200, description="Uniform start temperature of the peak-hold times; default: the no-load state."
+    )
 
     @model_validator(mode="after")
     def _limits_above_inlet(self):

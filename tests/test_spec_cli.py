@@ -156,8 +156,10 @@ def test_examples_run_end_to_end(tmp_path, example):
     if "machine" in yaml.safe_load((EXAMPLES / example).read_text()):
         assert summary["stages"] == ["machine", "maps"]
     else:
-        assert summary["stages"] == ["requirements", "sizing", "winding", "geometry", "maps"]
-        assert {"machine.glb", "cross_section.png", "fig_3_2_demand_history.png"} <= names
+        assert summary["stages"] == ["requirements", "sizing", "winding", "geometry", "maps", "thermal"]
+        assert {"machine.glb", "cross_section.png", "fig_3_2_demand_history.png", "fig_3_33_study_points.png",
+                "fig_3_34_transient.png", "fig_3_35_K_tau.png"} <= names  # fmt: skip
+        assert "Thermal (seed 3.6)" in report
         assert "26 kg" in report and "Table 3.4" in report
 
 

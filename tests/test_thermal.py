@@ -1,0 +1,194 @@
+"""The thermal network (seed 3.6): conservation, closed forms, identification, ratings."""
+
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from motor_design.pipeline import cooling_data, thermal_data_from_design
+from thermal.identify import first_order_fit, identify
+from thermal.network import IDX, BOUNDARIES, Network, ThermalInputError, build_network
+from thermal.solve import ALPHA_CU, Losses, modal, response, source_terms, steady_state
+
+from .conftest import EXAMPLES
+
+
+@pytest.fixture(scope="module")
+def net(seed_result, seed_spec):
+    return build_network(thermal_data_from_design(seed_result), cooling_data(seed_spec))
+
+
+def _losses(cu, fe=0.0, mag=0.0, dependent=True):
+    return Losses(np.atleast_1d(float(cu)), np.atleast_1d(float(fe)), np.atleast_1d(float(mag)), 0.6, 20.0, dependent)
+
+
+@pytest.mark.parametrize("speed", [0.0, 300.0, 1400.0])
+@pytest.mark.parametrize("dependent", [True, False])
+def test_steady_state_conserves_energy(net, speed, dependent):
+    """Total loss (copper at the node temperatures) = heat to the coolant + heat to the air,
+    to 1e-9 of the loss: the network is a Laplacian, the solve is exact."""
+    los = _losses(400.0, 150.0, 30.0, dependent)
+    T = steady_state(net, np.array([speed]), los)[0]
+    P, D = source_terms(net, los)
+    generated = float((P[0] + D[0] * T).sum())
+    _, Gb = net.matrices(speed)
+    out = float(np.sum(Gb * (T[:, None] - net.boundary_temperatures[None, :])))
+    assert out == pytest.approx(generated, rel=1e-9)
+    # heat into the coolant is m_dot c_p (T_out - T_in) with T_coolant the mean
+    q_water = Gb[IDX["coolant"], 0] * (T[IDX["coolant"]] - net.boundary_temperatures[0])
+    assert 0 < q_water < generated
+
+
+def _two_node(C1=2000.0, C2=50.0, G12=5.0, G2b=20.0):
+    """Node 1 (loss) -- G12 -- node 2 -- G2b -- boundary at 30 degC."""
+    G = np.array([[G12, -G12], [-G12, G12]])
+    Gb = np.array([[0.0, 0.0], [G2b, 0.0]])
+    return Network(np.array([C1, C2]), G, Gb, [], np.array([30.0, 0.0]), 0.0, 0.0, 1.0, 1.0, 0.04, 1e-3, 0.04)
+
+
+def test_two_node_network_matches_its_closed_form():
+    """C1 T1' = P - G12 (T1 - T2); C2 T2' = G12 (T1 - T2) - G2b (T2 - Tb): the eigenvalues
+    solve C1 C2 s^2 + (C1 (G12 + G2b) + C2 G12) s + G12 G2b = 0; T_ss = Tb + P (1/G12 + 1/G2b)."""
+    C1, C2, G12, G2b, P = 2000.0, 50.0, 5.0, 20.0, 100.0
+    n = _two_node(C1, C2, G12, G2b)
+    n.copper_active_fraction = 1.0
+    los = Losses(np.array([0.0]), np.array([0.0]), np.array([0.0]), 1.0, 20.0, False)
+    # put the loss on node 1 through the P vector directly
+    G, Gb = n.matrices(np.array([0.0]))
+    A = G[0]
+    lam, _ = np.linalg.eigh(A / np.sqrt(np.outer(n.capacitance, n.capacitance)))
+    disc = (C1 * (G12 + G2b) + C2 * G12) ** 2 - 4 * C1 * C2 * G12 * G2b
+    s = np.sort([(-(C1 * (G12 + G2b) + C2 * G12) + sgn * np.sqrt(disc)) / (2 * C1 * C2) for sgn in (1, -1)])
+    np.testing.assert_allclose(np.sort(-lam), s, rtol=1e-12)
+    T_ss = np.linalg.solve(A, Gb[0] @ n.boundary_temperatures + np.array([P, 0.0]))
+    assert T_ss[0] == pytest.approx(30 + P * (1 / G12 + 1 / G2b), rel=1e-12)
+    # transient of node 1 against the two-exponential closed form from Tb
+    from thermal.solve import Modal
+
+    lam_, Q = np.linalg.eigh(A / np.sqrt(np.outer(n.capacitance, n.capacitance)))
+    mo = Modal(lam_[None], Q[None], T_ss[None], np.array([True]))
+    t = np.linspace(0, 2000, 50)
+    T = response(n, mo, np.array([30.0, 30.0]), t)[0]
+    sol = solve_ivp(lambda _, y: np.linalg.solve(np.diag(n.capacitance), -A @ y + Gb[0] @ n.boundary_temperatures + [P, 0]),
+                    (0, 2000), [30.0, 30.0], t_eval=t, rtol=1e-11, atol=1e-11)  # fmt: skip
+    np.testing.assert_allclose(T, sol.y.T, rtol=1e-8, atol=1e-7)
+    del los
+
+
+def test_transient_against_time_stepping_including_runaway(net):
+    """The closed form against scipy's integrator on the full network, for a normal point and
+    one whose copper loss runs away (a growing mode), 1e-6 relative."""
+    for cu in (300.0, 6000.0):
+        los = _losses(cu, 100.0)
+        mo = modal(net, np.array([200.0]), los)
+        t = np.linspace(0, 120, 25)
+        T0 = np.full(net.n, 50.0)
+        T = response(net, mo, T0, t)[0]
+        G, Gb = net.matrices(200.0)
+        P, D = source_terms(net, los)
+        rhs = lambda _, y: (-(G - np.diag(D[0])) @ y + Gb @ net.boundary_temperatures + P[0]) / net.capacitance  # noqa: E731
+        sol = solve_ivp(rhs, (0, 120), T0, t_eval=t, method="LSODA", rtol=1e-10, atol=1e-8)
+        np.testing.assert_allclose(T, sol.y.T, rtol=1e-6)
+        assert mo.stable[0] == (cu < 1000)
+
+
+def test_identification_recovers_a_dominant_time_constant(net):
+    """Make the active winding the only large capacity and put all the loss in it: it then
+    follows one time constant; identification gives K = dT_ss / P and tau = 1 / lambda_min
+    within 1 %."""
+    cap = np.full(net.n, 1e-2)
+    cap[IDX["winding"]] = 5e4
+    n1 = replace(net, capacitance=cap, r_hot_active=0.0, r_hot_end=0.0, copper_active_fraction=1.0)
+    los = Losses(np.array([[500.0]]), np.array([[0.0]]), np.array([[0.0]]), 0.6, 20.0)
+    st = identify(n1, np.array([[300.0]]), np.array([[10.0]]), los)
+    mo = modal(n1, np.array([300.0]), replace(los, copper=los.copper[0], iron=los.iron[0], magnet=los.magnet[0], temperature_dependent=False))
+    assert st.tau["winding"][0, 0] == pytest.approx(1 / mo.lam[0, 0], rel=0.01)
+    zero = Losses(np.zeros(1), np.zeros(1), np.zeros(1), 0.6, 20.0, False)
+    base = steady_state(n1, np.array([300.0]), zero)[0]
+    T = steady_state(n1, np.array([300.0]), replace(los, copper=los.copper[0], iron=los.iron[0], magnet=los.magnet[0], temperature_dependent=False))[0]
+    hot = max(T[IDX["winding"]], T[IDX["end_winding"]]) - max(base[IDX["winding"]], base[IDX["end_winding"]])
+    assert st.K["winding"][0, 0] == pytest.approx(hot / 500.0, rel=0.01)
+    assert st.fit_error["winding"][0, 0] < 0.01
+
+
+def test_first_order_fit_of_an_exact_exponential():
+    t = np.geomspace(1e-2, 1e4, 600)
+    tau, err = first_order_fit(t, 1 - np.exp(-t / 123.0))
+    assert tau == pytest.approx(123.0, rel=1e-3) and err < 1e-3
+
+
+def test_thermal_maps_and_ratings(seed_result):
+    """K and tau on every feasible grid point; continuous limit within the peak envelope;
+    steady hot spot at the continuous limit within the winding limit."""
+    th, mp = seed_result.thermal, seed_result.maps
+    f = mp.feasible
+    for q in ("winding_K", "winding_tau", "magnet_K", "magnet_tau"):
+        v = getattr(th.maps, q)
+        assert np.all(np.isfinite(v[f]) & (v[f] > 0)), q
+        assert np.all(np.isnan(v[~f]))
+    kp = mp.envelope_row(mp.current_density_peak)
+    assert np.all(th.continuous_torque_max <= np.nan_to_num(mp.envelope["torque_max"][kp]) + 1e-9)
+    assert th.continuous_torque_max[0] > 30  # low speed: at least the seed's continuous 30 N m
+    k = np.argmin(np.abs(mp.torque - th.continuous_torque_max[10]))
+    assert th.steady_hot_spot[10, k] <= 180 + 1e-9
+    assert np.nanmax(th.steady_hot_spot[10, k + 1 :]) > 180 or th.continuous_torque_max[10] >= mp.torque[-1]
+    # peak hold at 20 A/mm^2 from 50 degC: about a minute (adiabatic copper rises ~2 K/s)
+    assert 20 < th.peak_hold_time[0] < 300
+
+
+def test_thermal_in_the_map_file(seed_result, tmp_path):
+    from maps.io import read_map_file, write_map_file
+
+    p = write_map_file(tmp_path / "m.h5", seed_result.maps, "x", "test")
+    r = read_map_file(p)
+    th = seed_result.thermal.maps
+    np.testing.assert_array_equal(r.thermal.winding_K, th.winding_K)
+    np.testing.assert_array_equal(r.thermal.peak_hold_time, th.peak_hold_time)
+    K, tau = r.thermal_K_tau("winding", r.speed[5], r.torque[150])
+    assert K == pytest.approx(th.winding_K[5, 150], rel=1e-9) and tau == pytest.approx(th.winding_tau[5, 150], rel=1e-9)
+    assert r.thermal.attrs["limit_winding"] == 180
+
+
+def test_thermal_stage_is_fast(seed_result):
+    """The whole K/tau map (108 study points, fits, interpolation) and the ratings: < 2 s."""
+    from motor_design.pipeline import _run_thermal
+
+    t0 = time.perf_counter()
+    _run_thermal(seed_result)
+    assert time.perf_counter() - t0 < 2.0
+
+
+@pytest.mark.parametrize(
+    "field, value, message",
+    [
+        ("coolant_flow", 0.0, "cooling.coolant_flow = 0.0: must be a positive number"),
+        ("resin_conductivity", -0.2, "cooling.resin_conductivity = -0.2: must be a positive number"),
+        ("winding_limit_C", 40.0, "cooling.winding_limit_C = 40: must be above the coolant inlet"),
+    ],
+)
+def test_bad_thermal_input_names_the_field(seed_result, seed_spec, field, value, message):
+    c = replace(cooling_data(seed_spec), **{field: value})
+    with pytest.raises(ThermalInputError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        build_network(thermal_data_from_design(seed_result), c)
+
+
+@pytest.mark.parametrize(
+    "key, value, expected",
+    [
+        ("coolant_flow_l_min", 0, "cooling.coolant_flow_l_min = 0: Input should be greater than 0"),
+        ("resin_conductivity_W_mK", -1, "cooling.resin_conductivity_W_mK = -1: Input should be greater than 0"),
+        ("coolant_inlet_C", 140, "magnet_limit_C = 100 must be above the coolant inlet (140)"),
+    ],
+)
+def test_bad_thermal_spec_input(seed_spec_text, key, value, expected):
+    import yaml
+
+    from motor_design.spec import SpecError, parse_spec
+
+    data = yaml.safe_load(seed_spec_text)
+    data["cooling"][key] = value
+    with pytest.raises(SpecError) as e:
+        parse_spec(yaml.safe_dump(data, sort_keys=False))
+    assert expected in str(e.value)

@@ -83,6 +83,7 @@ def build_maps(
         "i_dc": p_el / dc_voltage * nan,  # eq 3.91, ideal inverter
         "p_copper": 1.5 * machine.R_s * current**2 * nan,
         "p_iron": op.p_iron * nan,
+        "p_loss": (1.5 * machine.R_s * current**2 + op.p_iron) * nan,
         "efficiency": efficiency(T * W, p_el) * nan,
         "torque_em": op.torque_em * nan,
         "mode": op.mode.astype(np.int8),

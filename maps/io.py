@@ -146,7 +146,8 @@ class MotorMaps:
             self.envelope = {name: e[name][()] for name in ENVELOPE_FIELDS}
             self.speed = g["speed"][()]
             self.torque = g["torque"][()]
-            self.grid = {name: g[name][()] for name in GRID_FIELDS}
+            shape = (len(g["speed"]), len(g["torque"]))
+            self.grid = {name: g[name][()] if name in g else np.full(shape, np.nan) for name in GRID_FIELDS}
             self.feasible = g["feasible"][()].astype(bool)
             self.thermal = None
             if "thermal" in f:
@@ -158,7 +159,7 @@ class MotorMaps:
                     attrs={k: t.attrs[k] for k in t.attrs},
                     **{k: t[k][()] for k in ("continuous_torque_max", "continuous_torque_min", "peak_hold_time") if k in t},
                 )  # fmt: skip
-        self._k_peak = int(np.argmin(np.abs(self.current_density - self.current_density_peak)))
+        self._k_peak = 0 if not np.isfinite(self.current_density_peak) else int(np.argmin(np.abs(self.current_density - self.current_density_peak)))
         self._interp = {}
         self._inverse = None
 
@@ -194,7 +195,7 @@ class MotorMaps:
     # ---- tables over (speed, torque)
     def _table(self, name):
         if name not in self._interp:
-            data = self.grid[name] if name != "losses" else self.grid["p_copper"] + self.grid["p_iron"]
+            data = self.grid["p_loss"] if name == "losses" else self.grid[name]
             self._interp[name] = RegularGridInterpolator(
                 (self.speed, self.torque), _fill_along_torque(data), bounds_error=False, fill_value=np.nan
             )

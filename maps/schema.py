@@ -27,6 +27,7 @@ GRID_FIELDS = {
     "i_dc": ("A", "DC-link current, positive when the battery discharges (ideal inverter)"),
     "p_copper": ("W", "copper (Joule) loss"),
     "p_iron": ("W", "iron loss, teeth and yoke (Bertotti)"),
+    "p_loss": ("W", "total loss of the machine (copper + iron; what the thermal model is driven by)"),
     "efficiency": ("1", "mechanical/electrical when motoring, electrical/mechanical when generating"),
     "torque_em": ("N m", "electromagnetic torque (shaft torque plus iron-loss drag)"),
     "mode": ("1", "control mode: 1 MTPA, 2 on the voltage limit, 0 infeasible"),
@@ -76,7 +77,10 @@ class OperatingMaps:
     thermal: ThermalMaps | None = None
 
     def envelope_row(self, current_density: float) -> int:
-        """Index of ``current_density`` [A/mm^2] in the envelope list."""
+        """Index of ``current_density`` [A/mm^2] in the envelope list (an imported map has
+        one envelope and no current density: row 0)."""
+        if len(self.current_density) == 1 and not np.isfinite(self.current_density[0]):
+            return 0
         k = int(np.argmin(np.abs(self.current_density - current_density)))
         if not np.isclose(self.current_density[k], current_density, rtol=1e-9):
             raise KeyError(f"current density {current_density} A/mm^2 is not in the envelope list")

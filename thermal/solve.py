@@ -59,19 +59,22 @@ def source_terms(net: Network, losses: Losses):
     return P, D
 
 
-def _rhs(net, Gb, P):
-    return np.einsum("...ij,j->...i", Gb, net.boundary_temperatures) + P
-
-
-def steady_state(net: Network, speed, losses: Losses) -> np.ndarray:
-    """Node temperatures [degC], shape (..., n); NaN where the copper loss runs away."""
+def _system(net: Network, speed, losses: Losses):
+    """A = G - D and the right-hand side G_b T_b + P_0, broadcast over the points."""
     G, Gb = net.matrices(speed)
     P, D = source_terms(net, losses)
     shape = np.broadcast_shapes(G.shape[:-2], P.shape[:-1])
     G = np.broadcast_to(G, shape + G.shape[-2:])
     Gb = np.broadcast_to(Gb, shape + Gb.shape[-2:])
     A = G - np.broadcast_to(D, shape + (net.n,))[..., :, None] * np.eye(net.n)
-    T = np.linalg.solve(A, _rhs(net, Gb, np.broadcast_to(P, shape + (net.n,)))[..., None])[..., 0]
+    rhs = np.einsum("...ij,j->...i", Gb, net.boundary_temperatures) + np.broadcast_to(P, shape + (net.n,))
+    return A, rhs
+
+
+def steady_state(net: Network, speed, losses: Losses) -> np.ndarray:
+    """Node temperatures [degC], shape (..., n); NaN where the copper loss runs away."""
+    A, rhs = _system(net, speed, losses)
+    T = np.linalg.solve(A, rhs[..., None])[..., 0]
     lam_min = np.linalg.eigvalsh(_sym(net, A))[..., 0]
     return np.where((lam_min > 0)[..., None], T, np.nan)
 
@@ -92,14 +95,9 @@ class Modal:
 
 
 def modal(net: Network, speed, losses: Losses) -> Modal:
-    G, Gb = net.matrices(speed)
-    P, D = source_terms(net, losses)
-    shape = np.broadcast_shapes(G.shape[:-2], P.shape[:-1])
-    G = np.broadcast_to(G, shape + G.shape[-2:])
-    Gb = np.broadcast_to(Gb, shape + Gb.shape[-2:])
-    A = G - np.broadcast_to(D, shape + (net.n,))[..., :, None] * np.eye(net.n)
+    A, rhs = _system(net, speed, losses)
     lam, Q = np.linalg.eigh(_sym(net, A))
-    T_ss = np.linalg.solve(A, _rhs(net, Gb, np.broadcast_to(P, shape + (net.n,)))[..., None])[..., 0]
+    T_ss = np.linalg.solve(A, rhs[..., None])[..., 0]
     return Modal(lam, Q, T_ss, lam[..., 0] > 0)
 
 

@@ -71,7 +71,7 @@ cooling:                            # seed Tables 3.11 and 3.12
   ambient_air_C: 50
   winding_limit_C: 180
   magnet_limit_C: 100
-  # The seed's Motor-CAD analysis counts Joule and iron loss only (seed 3.6.2); to compare
-  # with its Table 3.14 the magnet eddy loss is left out here. Set harmonic_estimate to
-  # include the (upper) estimate from the stator MMF harmonics; the report gives its size.
-  magnet_loss_model: none
+  # The seed's Motor-CAD analysis counts Joule and iron loss only (seed 3.6.2). Here the
+  # magnet eddy loss of the stator MMF harmonics is estimated (unsegmented magnets); the
+  # report also gives the seed comparison without it. Set none to leave it out.
+  magnet_loss_model: harmonic_estimate

@@ -83,8 +83,11 @@ def write_map_file(path, maps: OperatingMaps, spec_yaml: str = "", generator: st
     return path
 
 
-def _write_thermal(f, th: ThermalMaps, gs, gt):
+def _write_thermal(f, th: ThermalMaps, grid_speed, grid_torque):
     t = f.create_group("thermal")
+    # its own copies of the axes, so that xarray opens /thermal on its own
+    gs = _scale(t, "speed", grid_speed[()], "rad/s", "mechanical speed")
+    gt = _scale(t, "torque", grid_torque[()], "N m", "shaft torque, negative when generating")
     for k, v in th.attrs.items():
         t.attrs[k] = _attr(v)
     _dataset(t, "points", th.points, "rad/s, N m", "study points simulated (speed, torque)")
@@ -97,9 +100,10 @@ def _write_thermal(f, th: ThermalMaps, gs, gt):
             _dataset(t, name, getattr(th, name), units, long_name, (gs,))
     for part in ("winding", "magnet"):
         sub = t.create_group(part)
-        # scales live in /grid; attach them across groups (HDF5 allows it)
-        _dataset(sub, "K", getattr(th, f"{part}_K"), "K/W", f"{part}: steady rise per watt of loss", (gs, gt))
-        _dataset(sub, "tau", getattr(th, f"{part}_tau"), "s", f"{part}: first-order time constant", (gs, gt))
+        ss = _scale(sub, "speed", grid_speed[()], "rad/s", "mechanical speed")
+        st = _scale(sub, "torque", grid_torque[()], "N m", "shaft torque, negative when generating")
+        _dataset(sub, "K", getattr(th, f"{part}_K"), "K/W", f"{part}: steady rise per watt of total loss", (ss, st))
+        _dataset(sub, "tau", getattr(th, f"{part}_tau"), "s", f"{part}: first-order time constant", (ss, st))
 
 
 # --------------------------------------------------------------------------- reader
@@ -203,7 +207,7 @@ class MotorMaps:
 
     def _lookup(self, name, speed, torque):
         speed, torque = np.broadcast_arrays(np.asarray(speed, float), np.asarray(torque, float))
-        out = self._table(name)(np.stack([speed, torque], axis=-1))
+        out = self._table(name)(np.stack([speed, torque], axis=-1)).reshape(speed.shape)
         tol = 1e-9 * max(abs(self.torque[0]), abs(self.torque[-1]))
         inside = (torque <= self.torque_max(speed) + tol) & (torque >= self.torque_min(speed) - tol)
         return np.where(inside, out, np.nan)
@@ -229,7 +233,7 @@ class MotorMaps:
         return self._lookup("i_phase_rms", speed, torque)
 
     # ---- the inverse DC-current map (seed 4.3.1)
-    def _inverse_tables(self, n_levels=257):
+    def _inverse_tables(self, n_levels=1025):
         i_dc = np.where(self.feasible, self.grid["i_dc"], np.nan)
         pos = self.torque >= 0
         neg = self.torque <= 0
@@ -276,22 +280,25 @@ class MotorMaps:
             self._inverse_tables()
         f_up, _, top, _ = self._inverse
         speed, lim = np.broadcast_arrays(np.asarray(speed, float), np.asarray(i_dc_max, float))
-        t = f_up(np.stack([speed, np.clip(lim, 0.0, top)], axis=-1))
+        t = f_up(np.stack([speed, np.clip(lim, 0.0, top)], axis=-1)).reshape(speed.shape)
         env = self.torque_max(speed)
         at_env = self.i_dc(speed, env * (1 - 1e-9))  # the limit does not bind: the envelope
         return np.where(lim <= 0, 0.0, np.where(lim >= at_env, env, np.minimum(t, env)))
 
     def min_torque_for_dc_current(self, speed, i_dc_min):
-        """Most negative (generating) torque [N m] whose DC current stays at or above
-        ``i_dc_min`` [A] < 0 (the battery's charge-current limit)."""
+        """Most negative (generating) torque [N m] such that every torque between it and zero
+        keeps the DC current at or above ``i_dc_min`` [A] < 0 (the battery's charge-current
+        limit)."""
         if self._inverse is None:
             self._inverse_tables()
         _, f_down, _, bottom = self._inverse
         speed, lim = np.broadcast_arrays(np.asarray(speed, float), np.asarray(i_dc_min, float))
-        t = f_down(np.stack([speed, np.clip(lim, bottom, 0.0)], axis=-1))
+        t = f_down(np.stack([speed, np.clip(lim, bottom, 0.0)], axis=-1)).reshape(speed.shape)
+        # i_dc need not fall monotonically with the braking torque (at low speed the copper
+        # loss wins): the bound is the first crossing from zero torque (running minimum), so
+        # every torque between it and zero meets the limit; no shortcut to the envelope here
         env = self.torque_min(speed)
-        at_env = self.i_dc(speed, env * (1 - 1e-9))
-        return np.where(lim >= 0, 0.0, np.where(lim <= at_env, env, np.maximum(t, env)))
+        return np.where(lim >= 0, 0.0, np.where(lim <= bottom, env, np.maximum(t, env)))  # below every current: no limit
 
     # ---- thermal
     def thermal_K_tau(self, part, speed, torque):
@@ -307,7 +314,7 @@ class MotorMaps:
                     (self.speed, self.torque), _fill_along_torque(getattr(self.thermal, key)), bounds_error=False, fill_value=None
                 )
             speed_, torque_ = np.broadcast_arrays(np.asarray(speed, float), np.asarray(torque, float))
-            out.append(self._interp[key](np.stack([speed_, torque_], axis=-1)))
+            out.append(self._interp[key](np.stack([speed_, torque_], axis=-1)).reshape(speed_.shape))
         return tuple(out)
 
 

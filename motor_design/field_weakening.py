@@ -152,7 +152,8 @@ def _model(par):
             B = B0 * flux
             return per_rad * (kh * B**al + ke * B**2 * f + ka * B**1.5 * ca.sqrt(f))
 
-        return mt * per_kg(Bt) + my * per_kg(By)
+        # no drag at standstill: the iron loss vanishes with the frequency
+        return (wm > 0) * (mt * per_kg(Bt) + my * per_kg(By))
 
     return dict(pp=pp, R=R, Ld=Ld, Lq=Lq, psi=psi, V=V, voltage=voltage, torque=torque, iron_torque=iron_torque)
 
@@ -227,7 +228,11 @@ def _operating_kernel() -> ca.Function:
     t_s = M["torque"](xs[0], xs[1]) - M["iron_torque"](xs[0], xs[1], wm)
     slope = ca.gradient(g_s, xs[0]) - ca.gradient(g_s, xs[1]) * ca.gradient(t_s, xs[0]) / ca.gradient(t_s, xs[1])
     branch = ca.Function("branch", [xs, wm, par], [slope])(x2, wm, par)
-    mode2 = (res2 < TOL) * (branch > 0) * (id2 <= id1 + 1e-9 * I)
+    # accepted on direct checks (near tangency Newton converges only linearly): voltage within
+    # the limit, torque met to 1e-7 of the scale, on the minimum-current branch
+    vd2, vq2 = M["voltage"](id2, iq2, w)
+    t_err = ca.fabs(M["torque"](id2, iq2) - M["iron_torque"](id2, iq2, wm) - T) / t_scale
+    mode2 = (vd2**2 + vq2**2 <= V**2 * (1 + 1e-6)) * (t_err < 1e-7) * (branch > 0) * (id2 <= id1 + 1e-9 * I)
 
     i_d = ca.if_else(mode1, id1, id2)
     i_q = ca.if_else(mode1, iq1, iq2)

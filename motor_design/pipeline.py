@@ -336,6 +336,7 @@ def _run_thermal(res: "DesignResult") -> None:
     # the magnet's steady temperature of the hottest continuous point
     from .field_weakening import envelope
 
+    res.thermal_reference = {}
     env = envelope(m, mp.speed)
     i_d = float(np.min(env.i_d))
     mag = res.sizing_inputs.magnet
@@ -344,7 +345,14 @@ def _run_thermal(res: "DesignResult") -> None:
                 gap_carter=g.k_c * g.g, concentration_factor=g.C_phi, winding_factor=g.k_w1, turns_series=e.turns_series,
                 pole_pairs=e.pole_pairs)  # fmt: skip
     res.demag = [demagnetization_check(t, **args) for t in (20.0, c.magnet_limit_C)]
-    res.thermal_reference = _thermal_reference_points(res, net)
+    # short circuits at the magnet limit: the steady one draws psi_m / L_d on the d axis, the
+    # first peak of a sudden three-phase short circuit up to about twice that (R_s << w L)
+    i_sc = m.psi_m / m.L_d
+    for label, i in (("steady short circuit", -i_sc), ("sudden short circuit, first peak", -2 * i_sc)):
+        d = demagnetization_check(c.magnet_limit_C, **{**args, "i_d": i})
+        res.demag.append(d)
+        res.thermal_reference.setdefault("demag_labels", {})[len(res.demag) - 1] = label
+    res.thermal_reference.update(_thermal_reference_points(res, net))
 
 
 def _thermal_reference_points(res: "DesignResult", net) -> dict:
@@ -385,6 +393,7 @@ def _thermal_reference_points(res: "DesignResult", net) -> dict:
         L = losses_at(speed, torque)
         los = Losses(np.array([L["p_copper"]]), np.array([L["p_iron"]]), np.array([L["p_magnet"]]), f_t, ref_C)
         T = steady_state(net, np.array([speed]), los)
+        T_nomag = steady_state(net, np.array([speed]), Losses(los.copper, los.iron, np.zeros(1), f_t, ref_C))
         st = identify(net, np.array([[speed]]), np.array([[torque]]), Losses(*(x[:, None] for x in (los.copper, los.iron, los.magnet)), f_t, ref_C))
         zero = Losses(np.zeros(1), np.zeros(1), np.zeros(1), f_t, ref_C)
         T0 = steady_state(net, np.array([speed]), zero)
@@ -393,6 +402,8 @@ def _thermal_reference_points(res: "DesignResult", net) -> dict:
         out[key] = dict(
             label=label, speed=speed, torque=torque, loss=float(los.total[0]), **L,
             steady_winding=float(hot_spot(net, T, los.copper, ref_C)[0]), steady_magnet=float(T[0, IDX["magnets"]]),
+            steady_winding_no_magnet_loss=float(hot_spot(net, T_nomag, los.copper, ref_C)[0]),
+            steady_magnet_no_magnet_loss=float(T_nomag[0, IDX["magnets"]]),
             K_winding=float(st.K["winding"][0, 0]), tau_winding=float(st.tau["winding"][0, 0]),
             K_magnet=float(st.K["magnet"][0, 0]), tau_magnet=float(st.tau["magnet"][0, 0]),
             base_winding=float(hot_spot(net, T0, 0.0, ref_C)[0]), base_magnet=float(T0[0, IDX["magnets"]]),
@@ -400,13 +411,19 @@ def _thermal_reference_points(res: "DesignResult", net) -> dict:
         )  # fmt: skip
     if "seed_point" in out:
         pt = out["seed_point"]
+        rise = pt["steady_winding_no_magnet_loss"] - pt["base_winding"]
         out["seed_point"]["explanation"] = (
-            f"The seed's Motor-CAD model gives 160 degC (winding) and 72 degC (magnet) at this point; the network here gives "
-            f"{pt['steady_winding']:.0f} and {pt['steady_magnet']:.0f} degC for {pt['loss']:.0f} W of loss. The seed states "
-            "neither its losses at the point nor its housing, jacket, impregnation and interface data; a 110 K winding rise "
-            "for the about 200 W that its 0.87 mOhm and 251 A give implies about 0.5 K/W from winding to coolant, where this "
-            f"network has {pt['K_winding']:.2f} K/W (impregnated slot of {net.details['k_winding_equivalent']:.2f} W/(m K), "
-            "0.03 mm interface gaps, a water jacket of several kW/(m^2 K)). The machine also differs: D_ro is the Hanselman "
+            f"The seed's Motor-CAD model gives 160 degC (winding) and 72 degC (magnet) at this point, with Joule and iron loss "
+            f"only; without magnet loss the network here gives {pt['steady_winding_no_magnet_loss']:.0f} and "
+            f"{pt['steady_magnet_no_magnet_loss']:.0f} degC ({pt['steady_winding']:.0f} and {pt['steady_magnet']:.0f} degC with "
+            f"the {pt['p_magnet']:.0f} W magnet-loss estimate). The seed states neither its losses at the point nor its housing, "
+            "jacket, impregnation and interface data. Per watt of copper loss, its 110 K winding rise for the about 160 W that "
+            "0.87 mOhm and 251 A give is about 0.7 K/W; here the rise is "
+            f"{rise:.0f} K for {pt['p_copper']:.0f} W of copper and {pt['p_iron']:.0f} W of iron loss, "
+            f"{rise / max(pt['p_copper'], 1e-9):.2f} K per copper watt: the network's slot ({net.details['k_winding_equivalent']:.2f} "
+            f"W/(m K) impregnated winding, 0.3 mm liner), 0.03 mm interface gaps and a water jacket of "
+            f"{net.details['h_water'] / 1e3:.0f} kW/(m^2 K) (30 l/min in one 10 x 6 mm channel, {net.details['Re_water']:.0f} Reynolds) "
+            "conduct better than the seed's Motor-CAD model evidently did. The machine also differs: D_ro is the Hanselman "
             "74 mm, not the seed's FEM-corrected 72 mm."
         )
     return out

@@ -495,7 +495,12 @@ def _thermal_section(res) -> list[str]:
     idx = [0, len(mp.speed) // 4, len(mp.speed) // 2, 3 * len(mp.speed) // 4, len(mp.speed) - 1]
     rows = [[f"{mp.speed[k] * RPM:.0f}", f"{th.continuous_torque_max[k]:.1f}", f"{th.continuous_torque_min[k]:.1f}",
              f"{th.peak_torque[k]:.1f}", "inf" if np.isinf(th.peak_hold_time[k]) else f"{th.peak_hold_time[k]:.0f}"] for k in idx]  # fmt: skip
-    lines += _table(["speed rpm", "continuous motoring N m", "continuous generating N m", "peak N m", "peak hold s"], rows)
+    lines += _table(["speed rpm", "continuous motoring N m", "continuous generating N m", "peak N m", "peak hold s (from the no-load state)"], rows)
+    runaway = getattr(st, "runaway", None)
+    if runaway is not None and runaway.any():
+        lines += [f"K and tau include the copper resistance at the winding temperature; at {int(runaway.sum())} of "
+                  f"{runaway.size} study points that feedback has no steady state (the point cannot be held at all), and "
+                  "K, tau there are those without the feedback.", ""]  # fmt: skip
     zero = np.flatnonzero((th.continuous_torque_max <= 0) & (mp.speed > 0))
     if zero.size:
         k = zero[0]
@@ -506,8 +511,16 @@ def _thermal_section(res) -> list[str]:
                   f"dissipates {sum(parts.values()):.0f} W (copper {parts.get('p_copper', 0):.0f} W from the field-weakening "
                   f"current i_d = {g['i_d'][k, j]:.0f} A, iron {parts.get('p_iron', 0):.0f} W, magnet "
                   f"{parts.get('p_magnet', 0):.0f} W), which holds the winding or the magnet above its limit.", ""]  # fmt: skip
-    for d in res.demag:
-        lines += [f"Demagnetization at {d.temperature_C:.0f} degC with i_d = {d.i_d:.0f} A (deepest field weakening): "
+        m = res.machine
+        emf = m.pole_pairs * mp.speed[-1] * m.psi_m
+        if emf > m.V_max:
+            lines += [f"At the maximum speed the back-EMF is {emf:.0f} V peak against {m.V_max:.1f} V available: "
+                      "if the inverter stops field weakening (a trip), the machine brakes as an uncontrolled generator "
+                      "into the DC link. With the motor permanently geared to the wheels this asks for a disconnect "
+                      "clutch or a machine with less magnet flux per turn.", ""]  # fmt: skip
+    labels = res.thermal_reference.get("demag_labels", {})
+    for k, d in enumerate(res.demag):
+        lines += [f"Demagnetization at {d.temperature_C:.0f} degC with i_d = {d.i_d:.0f} A ({labels.get(k, 'deepest field weakening of the envelope')}): "
                   f"B_m = {d.B_m:.2f} T, H_m = {d.H_m / 1e3:.0f} kA/m against a knee at {d.H_knee / 1e3:.0f} kA/m: "
                   f"{'safe' if d.safe else 'IRREVERSIBLE DEMAGNETIZATION'} (H_m / H_knee = {d.margin:.2f})."]  # fmt: skip
     return lines + [""]

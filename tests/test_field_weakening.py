@@ -178,3 +178,26 @@ def test_seed_base_speed(seed_machine):
     assert base_speed(seed_machine) / RPM == pytest.approx(2272, rel=2e-3)
     e = envelope(seed_machine, np.array([0.99, 1.01]) * base_speed(seed_machine))
     assert e.mode.tolist() == [1, 2]
+
+
+def test_regression_no_iron_drag_at_standstill():
+    """Regression (review): the hysteresis term made a drag torque at zero speed, so the
+    standstill envelope was asymmetric (+122.1 / -123.3 N m)."""
+    m = spm(R=0.87e-3, mass_teeth=5.0, mass_yoke=7.0, B_teeth=1.7, B_yoke=1.7, magnetizing_fraction=0.6,
+            k_h=0.0296, k_e=1.19e-4)  # fmt: skip
+    up, down = envelope(m, 0.0).torque, envelope(m, 0.0, sign=-1).torque
+    assert up == pytest.approx(-down, rel=1e-12)
+    assert envelope(m, 100.0).p_iron > 0
+
+
+def test_regression_salient_machine_near_its_envelope():
+    """Regression (review): with L_q = 6 L_d points within 0.5 % of the envelope were
+    flagged infeasible (Newton converges only linearly near tangency); they are accepted on
+    direct checks of voltage and torque."""
+    m = DQMachine(4, 0.01, 20e-6, 120e-6, 0.008, 48.0, 400.0, 15e6, 12000 * RPM)
+    speed = np.linspace(100 * RPM, m.speed_max, 60)
+    for sign in (1, -1):
+        e = envelope(m, speed, sign=sign)
+        op = operating_points(m, speed, e.torque * 0.995)
+        assert op.feasible.all()
+        np.testing.assert_array_less(op.current, m.i_max * (1 + 1e-9))

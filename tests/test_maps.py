@@ -180,3 +180,27 @@ def test_vehicle_side_does_not_import_the_motor_side():
     code = "import sys, maps.io, vehicle.cycles; print(any(m.startswith('motor_design') for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_regression_generating_inverse_holds_between_zero_and_the_bound(map_path):
+    """Regression (review): at low speed i_dc is not monotonic in the braking torque, and the
+    bound jumped to the envelope although torques in between broke the limit. Every torque
+    between zero and the returned bound must keep i_dc >= the limit (to the table's
+    interpolation, 2 % of the limit)."""
+    r = read_map_file(map_path)
+    rng = np.random.default_rng(3)
+    for speed, lim in zip(rng.uniform(0, r.speed[-1], 40), rng.uniform(-400, -2, 40)):
+        t = float(np.asarray(r.min_torque_for_dc_current(speed, lim)).ravel()[0])
+        between = np.linspace(t, 0, 50)
+        assert np.all(r.i_dc(speed, between) >= lim - 0.02 * abs(lim) - 0.5), (speed, lim, t)
+
+
+def test_thermal_group_opens_with_xarray(seed_result, tmp_path):
+    """Regression (review): /thermal borrowed the dimension scales of /grid, which xarray
+    cannot follow; it has its own now."""
+    p = write_map_file(tmp_path / "m.h5", seed_result.maps)
+    ds = xr.open_dataset(p, engine="h5netcdf", group="thermal/winding", phony_dims="sort")
+    assert ds["K"].dims == ("speed", "torque")
+    r = read_map_file(p)
+    K, tau = r.thermal_K_tau("winding", 100.0, 10.0)
+    assert np.ndim(K) == 0 and K > 0 and tau > 0

@@ -103,11 +103,12 @@ def test_identification_recovers_a_dominant_time_constant(net):
     n1 = replace(net, capacitance=cap, r_hot_active=0.0, r_hot_end=0.0, copper_active_fraction=1.0)
     los = Losses(np.array([[500.0]]), np.array([[0.0]]), np.array([[0.0]]), 0.6, 20.0)
     st = identify(n1, np.array([[300.0]]), np.array([[10.0]]), los)
-    mo = modal(n1, np.array([300.0]), replace(los, copper=los.copper[0], iron=los.iron[0], magnet=los.magnet[0], temperature_dependent=False))
+    one = replace(los, copper=los.copper[0], iron=los.iron[0], magnet=los.magnet[0])  # with the copper feedback
+    mo = modal(n1, np.array([300.0]), one)
     assert st.tau["winding"][0, 0] == pytest.approx(1 / mo.lam[0, 0], rel=0.01)
     zero = Losses(np.zeros(1), np.zeros(1), np.zeros(1), 0.6, 20.0, False)
     base = steady_state(n1, np.array([300.0]), zero)[0]
-    T = steady_state(n1, np.array([300.0]), replace(los, copper=los.copper[0], iron=los.iron[0], magnet=los.magnet[0], temperature_dependent=False))[0]
+    T = steady_state(n1, np.array([300.0]), one)[0]
     hot = max(T[IDX["winding"]], T[IDX["end_winding"]]) - max(base[IDX["winding"]], base[IDX["end_winding"]])
     assert st.K["winding"][0, 0] == pytest.approx(hot / 500.0, rel=0.01)
     assert st.fit_error["winding"][0, 0] < 0.01
@@ -192,3 +193,33 @@ def test_bad_thermal_spec_input(seed_spec_text, key, value, expected):
     with pytest.raises(SpecError) as e:
         parse_spec(yaml.safe_dump(data, sort_keys=False))
     assert expected in str(e.value)
+
+
+def test_regression_K_includes_the_copper_feedback(seed_result):
+    """Regression (review): K was fitted with the copper loss held at 20 degC, so K P read
+    30 K or more cold at moderate load. Now, at every study point with a steady state,
+    base + K P is the network's own steady hot spot with R(T)."""
+    th = seed_result.thermal
+    st, net = th.study, th.network
+    W = np.broadcast_to(st.speed[:, None], st.torque.shape)
+    T = steady_state(net, W, st.losses)
+    from thermal.identify import hot_spot
+
+    zero = Losses(np.zeros_like(st.losses.copper), np.zeros_like(st.losses.iron), np.zeros_like(st.losses.magnet), 0.6, 20.0)
+    base = hot_spot(net, steady_state(net, W, zero), 0.0, 20.0)
+    hot = hot_spot(net, T, st.losses.copper, 20.0)
+    ok = ~st.runaway & np.isfinite(st.K["winding"])
+    np.testing.assert_allclose((base + st.K["winding"] * st.losses.total)[ok], hot[ok], rtol=1e-9)
+
+
+def test_regression_air_gap_is_counted_once(net):
+    """Regression (review): Becker and Kaye's h is wall to wall, so teeth -> gap -> magnets
+    must conduct h A, not h A / 2 (each wall takes 2 h)."""
+    from thermal.correlations import air_gap_h
+
+    G, _ = net.matrices(0.0)
+    g_ts, g_sm = -G[IDX["teeth"], IDX["air_gap"]], -G[IDX["air_gap"], IDX["magnets"]]
+    series = 1 / (1 / g_ts + 1 / g_sm)
+    h = float(air_gap_h(0.0, net.R_ro, net.g))
+    a = 2 * np.pi * np.sqrt(net.R_si * net.R_ro) * (g_ts / (2 * h * 2 * np.pi * net.R_si))  # the stack length back out
+    assert series == pytest.approx(h * a, rel=0.02)  # the two walls differ by R_si / R_ro

@@ -6,10 +6,10 @@ winding hot spot and the magnet temperature; the first-order model
     dT(t) = K P (1 - exp(-t / tau))            (seed eq 3.95 with its sign fixed)
 
 takes K = dT_ss / P (eq 3.96; P is the total loss of the map at the operating point, at the
-map's copper reference temperature, held constant as in the seed's eq 3.95) and tau as the
-time to 63.2 % of dT_ss, as the seed does. The fit error is the largest gap between the
-normalised response and the model. The copper-temperature feedback (which can make a point
-run away) is kept for the ratings (:mod:`thermal.ratings`), not folded into K.
+map's copper reference temperature) and tau as the time to 63.2 % of dT_ss, as the seed
+does; the network's response includes the copper loss growing with the winding temperature,
+so K is the effective gain at the point. The fit error is the largest gap between the
+normalised response and the model.
 K and tau are then interpolated over (speed, torque / envelope torque) onto the map grid.
 """
 
@@ -73,7 +73,8 @@ class StudyResult:
     K: dict  # part -> (n_s, n_f) K/W
     tau: dict  # part -> (n_s, n_f) s
     fit_error: dict  # part -> (n_s, n_f), relative to dT_ss
-    steady: dict  # part -> (n_s, n_f) degC
+    steady: dict  # part -> (n_s, n_f) degC, NaN where the point runs away
+    runaway: np.ndarray | None = None  # (n_s, n_f) bool: no steady state with the copper feedback
 
 
 def _parts(net, T, losses):
@@ -81,36 +82,56 @@ def _parts(net, T, losses):
             "magnet": T[..., IDX["magnets"]]}  # fmt: skip
 
 
-def identify(net: Network, speed, torque, losses: Losses, n_times: int = 600) -> StudyResult:
-    """K, tau and fit error at points (speed, torque) of shape (n_s, n_f)."""
-    speed = np.asarray(speed, float)
-    losses = Losses(losses.copper, losses.iron, losses.magnet, losses.iron_teeth_fraction, losses.copper_reference_C,
-                    temperature_dependent=False)  # fmt: skip
+def _fit(net, speed, losses, base, zero, n_times):
     mo = modal(net, speed, losses)
-    zero = Losses(np.zeros_like(losses.copper), np.zeros_like(losses.iron), np.zeros_like(losses.magnet),
-                  losses.iron_teeth_fraction, losses.copper_reference_C)  # fmt: skip
-    base = modal(net, speed, zero).T_ss  # no-load state: coolant and ambient only
     tau_max = 1 / np.min(mo.lam[..., 0][mo.stable]) if mo.stable.any() else 1e4
     times = np.geomspace(1e-2, 20 * tau_max, n_times)
     T = response(net, mo, base, times)  # (..., n_t, n)
-    P = losses.total
-    out = {"K": {}, "tau": {}, "fit_error": {}, "steady": {}}
+    dep = losses.temperature_dependent
     base_parts = _parts(net, base, zero)
     ss_parts = _parts(net, mo.T_ss, losses)
-    resp_parts = {
-        "winding": hot_spot(net, T, np.asarray(losses.copper)[..., None], losses.copper_reference_C, False, times),
+    resp = {
+        "winding": hot_spot(net, T, np.asarray(losses.copper)[..., None], losses.copper_reference_C, dep, times),
         "magnet": T[..., IDX["magnets"]],
     }
+    out = {}
     for part in ("winding", "magnet"):
         rise_ss = ss_parts[part] - base_parts[part]
-        norm = (resp_parts[part] - base_parts[part][..., None]) / np.where(rise_ss > 0, rise_ss, np.nan)[..., None]
+        norm = (resp[part] - base_parts[part][..., None]) / np.where(rise_ss > 0, rise_ss, np.nan)[..., None]
         tau, err = first_order_fit(times, norm)
-        ok = mo.stable & (P > 0) & (rise_ss > 0)
+        out[part] = (rise_ss, tau, err, ss_parts[part])
+    return mo.stable, out
+
+
+def identify(net: Network, speed, torque, losses: Losses, n_times: int = 600) -> StudyResult:
+    """K, tau and fit error at points (speed, torque) of shape (n_s, n_f).
+
+    K and tau include the copper-resistance feedback (the copper loss at the winding
+    temperature): K = dT_ss / P with P the map's loss at its reference temperature. Where
+    that feedback runs away (no steady state at the point, e.g. the peak current held
+    forever) the values without feedback are kept and ``runaway`` marks the point.
+    """
+    speed = np.asarray(speed, float)
+    fb = Losses(losses.copper, losses.iron, losses.magnet, losses.iron_teeth_fraction, losses.copper_reference_C, True)
+    nofb = Losses(losses.copper, losses.iron, losses.magnet, losses.iron_teeth_fraction, losses.copper_reference_C, False)
+    zero = Losses(np.zeros_like(losses.copper), np.zeros_like(losses.iron), np.zeros_like(losses.magnet),
+                  losses.iron_teeth_fraction, losses.copper_reference_C)  # fmt: skip
+    base = modal(net, speed, zero).T_ss  # no-load state: coolant and ambient only
+    stable, with_fb = _fit(net, speed, fb, base, zero, n_times)
+    _, without = _fit(net, speed, nofb, base, zero, n_times)
+    P = losses.total
+    out = {"K": {}, "tau": {}, "fit_error": {}, "steady": {}}
+    for part in ("winding", "magnet"):
+        sel = [np.where(stable, a, b) for a, b in zip(with_fb[part], without[part])]
+        rise_ss, tau, err, ss = sel
+        ok = (P > 0) & (rise_ss > 0)
         out["K"][part] = np.where(ok, rise_ss / np.where(P > 0, P, 1), np.nan)
         out["tau"][part] = np.where(ok, tau, np.nan)
         out["fit_error"][part] = np.where(ok, err, np.nan)
-        out["steady"][part] = np.where(mo.stable, ss_parts[part], np.nan)
-    return StudyResult(speed[:, 0] if speed.ndim == 2 else speed, FRACTIONS, torque, losses, **out)
+        out["steady"][part] = np.where(stable, with_fb[part][3], np.nan)
+    res = StudyResult(speed[:, 0] if speed.ndim == 2 else speed, FRACTIONS, torque, fb, **out)
+    res.runaway = ~stable
+    return res
 
 
 def interpolate_to_grid(study: StudyResult, values: np.ndarray, grid_speed, grid_torque, t_max, t_min):

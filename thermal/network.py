@@ -168,7 +168,9 @@ class Network:
         G = np.broadcast_to(self.G_fixed, speed.shape + self.G_fixed.shape).copy()
         for i, j, area, kind in self.speed_edges:
             if kind == "air_gap":
-                h = air_gap_h(speed, self.R_ro, self.g)
+                # Becker and Kaye's h is wall to wall; through the air-gap node each wall
+                # takes 2 h, so that the two in series give h
+                h = 2 * air_gap_h(speed, self.R_ro, self.g)
             else:
                 h = end_space_h(speed, self.R_ro)
             gij = h * area

@@ -65,6 +65,10 @@ supply:
   dc_voltage_V: 48
   modulation: seed                  # the seed's convention, (V_DC/2)/sqrt(3/2) = 19.6 V peak
 
+maps:
+  speed_max_rpm: 14000              # seed Table 3.14
+  copper_temperature_C: 100         # losses, DC current and efficiency with a warm winding (assumed)
+
 cooling:                            # seed Tables 3.11 and 3.12
   coolant_inlet_C: 50
   coolant_flow_l_min: 30

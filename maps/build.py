@@ -66,6 +66,7 @@ def build_maps(
     k_peak = int(np.flatnonzero(np.isclose(J_list, J_peak))[0])
     t_top = float(max(np.nanmax(mot.torque[k_peak]), -np.nanmin(gen.torque[k_peak])))
     torque = np.linspace(-t_top, t_top, n_torque)
+    torque[np.abs(torque) < 1e-9 * t_top] = 0.0  # an exact zero-torque column (odd n_torque)
     W, T = np.meshgrid(speed, torque, indexing="ij")
     op = operating_points(machine, W, T)
     ok = op.feasible

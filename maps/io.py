@@ -235,8 +235,9 @@ class MotorMaps:
     # ---- the inverse DC-current map (seed 4.3.1)
     def _inverse_tables(self, n_levels=1025):
         i_dc = np.where(self.feasible, self.grid["i_dc"], np.nan)
-        pos = self.torque >= 0
-        neg = self.torque <= 0
+        tol = 1e-9 * np.max(np.abs(self.torque))
+        pos = self.torque >= -tol
+        neg = self.torque <= tol
         top = np.nanmax(i_dc[:, pos])
         bottom = np.nanmin(i_dc[:, neg])
         up = np.linspace(0.0, top, n_levels)

@@ -109,14 +109,22 @@ def dq_machine_from_design(res: "DesignResult") -> DQMachine:
     teeth_area = cross_section(g).stator.area - yoke_area
     rho = steel.density * g.stacking_factor * g.L
     ind = e.inductance
+    t_cu = maps_copper_temperature(spec, e)
+    R_s = e.R_s * spec.motor.conductor_material().resistivity(t_cu) / spec.motor.conductor_material().resistivity(e.resistance_temperature_C)
     return DQMachine(
-        pole_pairs=e.pole_pairs, R_s=e.R_s, L_d=e.L_d, L_q=e.L_q, psi_m=e.psi_m, V_max=e.V_max, i_max=e.i_max,
+        pole_pairs=e.pole_pairs, R_s=R_s, L_d=e.L_d, L_q=e.L_q, psi_m=e.psi_m, V_max=e.V_max, i_max=e.i_max,
         current_density_max=spec.motor.current_density_peak,
         speed_max=spec.maps.speed_max or res.requirements.max_speed,
         mass_teeth=teeth_area * rho, mass_yoke=yoke_area * rho, B_teeth=g.B_tooth, B_yoke=g.B_back_iron,
         magnetizing_fraction=(ind.air_gap_fundamental + ind.air_gap_harmonic) / ind.total,
         k_h=steel.k_h, alpha=steel.alpha, k_e=steel.k_e, k_a=steel.k_a,
     )  # fmt: skip
+
+
+def maps_copper_temperature(spec, parameters) -> float:
+    """Winding temperature [degC] at which the maps take the phase resistance."""
+    t = spec.maps.copper_temperature_C
+    return parameters.resistance_temperature_C if t is None else float(t)
 
 
 def dq_machine_from_params(spec: MachineSpec) -> DQMachine:
@@ -148,7 +156,7 @@ def _machine_attrs(res: "DesignResult") -> dict:
     g, e = res.geometry, res.parameters
     attrs.update(
         slots=g.slots, turns=e.turns_per_coil, parallel_paths=e.parallel_paths, winding_factor=g.k_w1,
-        resistance_temperature_C=e.resistance_temperature_C, D_so=2 * g.R_so, D_ro=2 * g.R_ro, D_si=2 * g.R_si,
+        resistance_temperature_C=maps_copper_temperature(sp, e), D_so=2 * g.R_so, D_ro=2 * g.R_ro, D_si=2 * g.R_si,
         L_stack=g.L, g=g.g, l_m=g.l_m, w_tb=g.w_tb, w_bi=g.w_bi, A_slot=g.A_s, source="designed",
     )  # fmt: skip
     if res.mesh is not None:
@@ -328,7 +336,7 @@ def _run_thermal(res: "DesignResult") -> None:
                  coolant_inlet_units="degC", coolant_flow_units="l/min", magnet_loss_model=c.magnet_loss_model,
                  K_reference="total loss of the map (copper at the map's reference temperature + iron + magnet)")  # fmt: skip
     res.thermal = run_thermal(
-        net, mp, p_mag, bt / (bt + by), e.resistance_temperature_C, c.winding_limit_C, c.magnet_limit_C, attrs,
+        net, mp, p_mag, bt / (bt + by), maps_copper_temperature(sp, e), c.winding_limit_C, c.magnet_limit_C, attrs,
         start_C=c.start_temperature_C,
     )  # fmt: skip
     mp.thermal = res.thermal.maps
@@ -369,7 +377,7 @@ def _thermal_reference_points(res: "DesignResult", net) -> dict:
     from .field_weakening import base_speed
 
     mp, sp, e = res.maps, res.spec, res.parameters
-    ref_C = e.resistance_temperature_C
+    ref_C = maps_copper_temperature(sp, e)
     bt, by = res.machine.mass_teeth * res.machine.B_teeth**2, res.machine.mass_yoke * res.machine.B_yoke**2
     f_t = bt / (bt + by)
 

@@ -242,8 +242,10 @@ def _maps_section(res) -> list[str]:
     modes = {1: "MTPA", 2: "current+voltage", 3: "MTPV"}
     used = ", ".join(f"{modes[k]} {np.count_nonzero(env['mode'][kp] == k)}" for k in (1, 2, 3))
     out = ["## Field weakening and maps (seed 3.5.2, 3.5.4)", ""]
+    t_cu = mp.machine.get("resistance_temperature_C")
+    at = f" at {t_cu:g} degC" if t_cu is not None else ""
     out += [f"Peak phase voltage {m.V_max:.2f} V ({res.spec.supply.modulation} modulation, V_DC "
-            f"{res.spec.supply.dc_voltage:g} V); R_s = {m.R_s * 1e3:.3f} mOhm is included in the voltage limit (eq 3.71); "
+            f"{res.spec.supply.dc_voltage:g} V); R_s = {m.R_s * 1e3:.3f} mOhm{at} is included in the voltage limit (eq 3.71); "
             "the seed's circle diagram neglects it (eq 3.73), which is the 'R_s = 0' figure.", ""]  # fmt: skip
     out += _table(["quantity", "this machine", "seed"], rows)
     out += [f"Envelope points by mode at the peak current: {used}. Grid {len(mp.speed)} x {len(mp.torque)}, "

@@ -288,6 +288,10 @@ class MapsSpec(_Model):
     speed_max: Rpm | None = Field(
         None, alias="speed_max_rpm", gt=0, le=100000, description="Top of the speed axis; default: the required maximum speed."
     )
+    copper_temperature_C: float | None = Field(
+        None, ge=-40, le=250,
+        description="Winding temperature of the maps' resistance (losses, DC current, efficiency); default: the motor's resistance_temperature_C.",
+    )  # fmt: skip
     n_speed: int = Field(201, ge=3, le=2001)
     n_torque: int = Field(201, ge=3, le=2001, description="Signed torque points from generating to motoring limit.")
     current_densities: list[Annotated[float, Field(gt=0), *_unit(1e6)]] | None = Field(

@@ -204,3 +204,9 @@ def test_thermal_group_opens_with_xarray(seed_result, tmp_path):
     r = read_map_file(p)
     K, tau = r.thermal_K_tau("winding", 100.0, 10.0)
     assert np.ndim(K) == 0 and K > 0 and tau > 0
+
+
+def test_regression_zero_torque_column_is_exact(maps):
+    """Regression: linspace(-T, T, 201) put the middle point at -1e-15 N m, so the inverse DC
+    map lost its zero-torque start and returned 0 N m for limits it could meet."""
+    assert 0.0 in maps.torque

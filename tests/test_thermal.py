@@ -205,9 +205,10 @@ def test_regression_K_includes_the_copper_feedback(seed_result):
     T = steady_state(net, W, st.losses)
     from thermal.identify import hot_spot
 
-    zero = Losses(np.zeros_like(st.losses.copper), np.zeros_like(st.losses.iron), np.zeros_like(st.losses.magnet), 0.6, 20.0)
-    base = hot_spot(net, steady_state(net, W, zero), 0.0, 20.0)
-    hot = hot_spot(net, T, st.losses.copper, 20.0)
+    ref = st.losses.copper_reference_C  # the maps' copper temperature (100 degC in the example)
+    zero = Losses(np.zeros_like(st.losses.copper), np.zeros_like(st.losses.iron), np.zeros_like(st.losses.magnet), 0.6, ref)
+    base = hot_spot(net, steady_state(net, W, zero), 0.0, ref)
+    hot = hot_spot(net, T, st.losses.copper, ref)
     ok = ~st.runaway & np.isfinite(st.K["winding"])
     np.testing.assert_allclose((base + st.K["winding"] * st.losses.total)[ok], hot[ok], rtol=1e-9)
 

@@ -87,7 +87,7 @@ def _write_thermal(f, th: ThermalMaps, grid_speed, grid_torque):
     t = f.create_group("thermal")
     # its own copies of the axes, so that xarray opens /thermal on its own
     gs = _scale(t, "speed", grid_speed[()], "rad/s", "mechanical speed")
-    gt = _scale(t, "torque", grid_torque[()], "N m", "shaft torque, negative when generating")
+    _scale(t, "torque", grid_torque[()], "N m", "shaft torque, negative when generating")
     for k, v in th.attrs.items():
         t.attrs[k] = _attr(v)
     _dataset(t, "points", th.points, "rad/s, N m", "study points simulated (speed, torque)")

@@ -482,7 +482,7 @@ def _thermal_section(res) -> list[str]:
         lines += [f"- {pt['label']}: {pt['torque']:.1f} N m at {pt['speed'] * RPM:.0f} rpm, losses {pt['loss']:.0f} W "
                   f"(copper {pt['p_copper']:.0f}, iron {pt['p_iron']:.0f}, magnet {pt['p_magnet']:.0f}); steady winding hot spot "
                   f"{pt['steady_winding']:.0f} degC, magnet {pt['steady_magnet']:.0f} degC"
-                  + (f" (seed Table 3.14: 160 and 72 degC)" if ref == "seed_point" else "")]  # fmt: skip
+                  + (" (seed Table 3.14: 160 and 72 degC)" if ref == "seed_point" else "")]  # fmt: skip
     if "seed_point" in res.thermal_reference:
         lines += ["", res.thermal_reference["seed_point"]["explanation"]]
     fit_w, fit_m = np.nanmax(st.fit_error["winding"]), np.nanmax(st.fit_error["magnet"])

@@ -39,21 +39,21 @@ class SpecError(ValueError):
     """Bad input: the message is one line naming the field, the value and what is allowed."""
 
 
-def _unit(scale: float):
-    """Annotated metadata: the spec value is multiplied by ``scale`` to give SI."""
-    return (
-        AfterValidator(lambda v: v * scale),
-        PlainSerializer(lambda v: v / scale, return_type=float),
-    )
+def _si(scale: float, *metadata):
+    """A float whose spec value is multiplied by ``scale`` to give SI (and divided back
+    when the spec is written out); ``metadata`` (constraints) apply to the spec value."""
+    return Annotated[
+        (float, *metadata, AfterValidator(lambda v: v * scale), PlainSerializer(lambda v: v / scale, return_type=float))
+    ]
 
 
-Millimetre = Annotated[float, *_unit(1e-3)]
-KmPerHour = Annotated[float, *_unit(1 / 3.6)]
-KmhPerSecond = Annotated[float, *_unit(1 / 3.6)]
-Percent = Annotated[float, *_unit(1e-2)]
-AmperePerMm2 = Annotated[float, *_unit(1e6)]
-KiloPascal = Annotated[float, *_unit(1e3)]
-LitrePerMinute = Annotated[float, *_unit(1e-3 / 60)]
+Millimetre = _si(1e-3)
+KmPerHour = _si(1 / 3.6)
+KmhPerSecond = _si(1 / 3.6)
+Percent = _si(1e-2)
+AmperePerMm2 = _si(1e6)
+KiloPascal = _si(1e3)
+LitrePerMinute = _si(1e-3 / 60)
 
 
 class _Model(BaseModel):
@@ -274,10 +274,10 @@ class CoolingSpec(_Model):
         return self
 
 
-Rpm = Annotated[float, *_unit(np.pi / 30)]
-Milliohm = Annotated[float, *_unit(1e-3)]
-Microhenry = Annotated[float, *_unit(1e-6)]
-Milliweber = Annotated[float, *_unit(1e-3)]
+Rpm = _si(np.pi / 30)
+Milliohm = _si(1e-3)
+Microhenry = _si(1e-6)
+Milliweber = _si(1e-3)
 
 _DEFAULT_J = [0.5, 1, 2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 18, 20]
 
@@ -294,7 +294,7 @@ class MapsSpec(_Model):
     )  # fmt: skip
     n_speed: int = Field(201, ge=3, le=2001)
     n_torque: int = Field(201, ge=3, le=2001, description="Signed torque points from generating to motoring limit.")
-    current_densities: list[Annotated[float, Field(gt=0), *_unit(1e6)]] | None = Field(
+    current_densities: list[_si(1e6, Field(gt=0))] | None = Field(
         None, alias="current_densities_A_mm2", min_length=1,
         description=(
             "rms current densities of the envelopes (Fig 3.23); the peak and continuous ones are added. "

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from motor_design.geometry import SHAFT_DENSITY, build_meshes, cross_section
+from motor_design.geometry import SHAFT_DENSITY, cross_section
 from motor_design.parameters import end_turn_length
 
 

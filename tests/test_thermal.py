@@ -9,10 +9,9 @@ from scipy.integrate import solve_ivp
 
 from motor_design.pipeline import cooling_data, thermal_data_from_design
 from thermal.identify import first_order_fit, identify
-from thermal.network import IDX, BOUNDARIES, Network, ThermalInputError, build_network
-from thermal.solve import ALPHA_CU, Losses, modal, response, source_terms, steady_state
+from thermal.network import IDX, Network, ThermalInputError, build_network
+from thermal.solve import Losses, modal, response, source_terms, steady_state
 
-from .conftest import EXAMPLES
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,79 @@
+"""Front gearbox and final drive (seed 2.2.1, 2.2.3): ratios, losses and the shift rule.
+
+The seed's gearbox efficiency comes from confidential measured tables (temperature, torque,
+speed, gear). This default is a 6-speed automated manual (the seed's P4 strategy needs an AT,
+DCT or AMT because the clutch opens in electric modes) with a documented loss model per
+gear: a drag torque at the input that grows with speed plus a torque-proportional mesh loss,
+
+    T_loss = T_drag0 + c_w w_in + (1 - eta_mesh) |T_in|,
+
+so the efficiency falls at low load, as measured gearbox maps do. The ratios are typical of
+a C-segment 6-speed manual (e.g. 3.77 / 2.04 / 1.32 / 0.95 / 0.76 / 0.62 with a 4.06 final
+drive); all values are assumptions, stated here, to be replaced by data.
+
+Shift rule (seed 2.2.1): up-shift when the engine would exceed 2500 rpm, down-shift below
+1000 rpm, each shift taking 0.2 s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Gearbox", "GEARBOX_6AMT", "next_gear"]
+
+RPM = np.pi / 30
+
+
+@dataclass(frozen=True)
+class Gearbox:
+    ratios: tuple = (3.77, 2.04, 1.32, 0.95, 0.76, 0.62)
+    final_drive: float = 4.06
+    eta_mesh: float = 0.985  # per gear mesh, plus the final drive below (assumed)
+    eta_final: float = 0.98
+    drag_torque_0: float = 1.0  # N m at the input shaft (oil churning at rest, assumed)
+    drag_per_speed: float = 0.002  # N m per rad/s of input speed (assumed)
+    upshift_speed: float = 2500 * RPM  # seed 2.2.1
+    downshift_speed: float = 1000 * RPM
+    shift_time: float = 0.2  # s, seed 2.2.1
+
+    def total_ratio(self, gear):
+        """Engine speed / wheel speed for gear 1..n (array)."""
+        g = np.asarray(gear)
+        return np.asarray(self.ratios)[g - 1] * self.final_drive
+
+    def loss_torque(self, gear, speed_in, torque_in):
+        """Loss [N m] referred to the input shaft; always positive (it opposes the power flow)."""
+        speed_in, torque_in = np.broadcast_arrays(np.asarray(speed_in, float), np.asarray(torque_in, float))
+        mesh = (1 - self.eta_mesh * self.eta_final) * np.abs(torque_in)
+        return self.drag_torque_0 * (speed_in > 0) + self.drag_per_speed * np.abs(speed_in) + mesh
+
+    def output_torque(self, gear, speed_in, torque_in):
+        """Wheel torque [N m] for an input torque (traction or over-run): the loss always
+        reduces the transmitted torque's magnitude in the direction of the power flow."""
+        t = np.asarray(torque_in, float)
+        return (t - np.sign(t) * self.loss_torque(gear, speed_in, t)) * self.total_ratio(gear)
+
+    def efficiency(self, gear, speed_in, torque_in):
+        """|P_out / P_in| for traction (torque_in > 0); NaN at zero torque."""
+        t = np.asarray(torque_in, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(t != 0, self.output_torque(gear, speed_in, t) / (t * self.total_ratio(gear)), np.nan)
+
+
+GEARBOX_6AMT = Gearbox()
+
+
+def next_gear(gearbox: Gearbox, gear, wheel_speed):
+    """The gear after the shift rule for the engine speed the current gear gives (vectorised):
+    up one when above the up-shift speed (if the higher gear keeps the engine above the
+    down-shift speed), down one when below the down-shift speed; one step per call."""
+    gear = np.asarray(gear)
+    n = len(gearbox.ratios)
+    w_eng = np.asarray(wheel_speed, float) * gearbox.total_ratio(gear)
+    up_ok = gear < n
+    w_up = np.asarray(wheel_speed, float) * gearbox.total_ratio(np.minimum(gear + 1, n))
+    up = up_ok & (w_eng > gearbox.upshift_speed) & (w_up >= gearbox.downshift_speed)
+    down = (gear > 1) & (w_eng < gearbox.downshift_speed)
+    return np.where(up, gear + 1, np.where(down, gear - 1, gear))

@@ -1,0 +1,63 @@
+"""Front-end accessory belt of the P1f architecture (seed 2.2.3, eqs 2.16-2.17).
+
+The seed models the belt with slip losses that depend on the working conditions (its
+reference [17]) rather than a constant efficiency. This default is the classical creep
+theory of flat and poly-V belts (Grashof; e.g. Childs, "Mechanical Design Engineering
+Handbook", 2nd ed., 2019, ch. 11; Gerbert, "Belt slip - a unified approach", ASME J. Mech.
+Des. 118, 1996):
+
+* the effective pull F = T / r splits the tight and slack sides around the installation
+  tension T_0: T_1 = T_0 + F/2, T_2 = T_0 - F/2;
+* elastic creep loses the speed fraction s = F / (E A) (the belt stretches by (T_1 - T_2)/(EA)
+  on the driving pulley);
+* gross slip starts when T_1 / T_2 reaches exp(mu_eff theta), so the belt transmits at most
+  F_max = 2 T_0 (e^{mu theta} - 1) / (e^{mu theta} + 1);
+* bending and hysteresis cost a further fraction of the power, taken constant.
+
+Efficiency = (1 - s)(1 - c_h) in either direction of power flow (motoring or generating).
+All parameters are assumptions for a 6-rib poly-V belt on a belt starter-generator, stated
+here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Belt", "BELT_BSG"]
+
+
+@dataclass(frozen=True)
+class Belt:
+    ratio: float = 2.8  # motor-pulley speed / crankshaft speed (typical BSG)
+    crank_pulley_radius: float = 0.075  # m
+    install_tension: float = 600.0  # N, T_0 (static, with an automatic tensioner)
+    axial_stiffness: float = 1.0e5  # N, E A of a 6-rib poly-V (per unit strain)
+    friction_wrap: float = 0.5 * np.pi * 1.1  # mu_eff theta: wedge-enhanced friction over ~200 degrees
+    hysteresis_fraction: float = 0.02  # bending and rubber hysteresis
+
+    @property
+    def max_pull(self) -> float:
+        """Largest effective pull [N] before gross slip."""
+        k = np.exp(self.friction_wrap)
+        return 2 * self.install_tension * (k - 1) / (k + 1)
+
+    def creep(self, crank_torque):
+        """Creep slip fraction for the torque [N m] at the crankshaft pulley."""
+        pull = np.abs(np.asarray(crank_torque, dtype=float)) / self.crank_pulley_radius
+        return pull / self.axial_stiffness
+
+    def efficiency(self, crank_torque):
+        """Power efficiency (0-1); NaN beyond gross slip (the belt cannot carry the torque)."""
+        t = np.asarray(crank_torque, dtype=float)
+        pull = np.abs(t) / self.crank_pulley_radius
+        eta = (1 - self.creep(t)) * (1 - self.hysteresis_fraction)
+        return np.where(pull <= self.max_pull, eta, np.nan)
+
+    def max_crank_torque(self) -> float:
+        """Largest torque [N m] at the crankshaft pulley without gross slip."""
+        return self.max_pull * self.crank_pulley_radius
+
+
+BELT_BSG = Belt()

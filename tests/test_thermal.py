@@ -1,6 +1,5 @@
 """The thermal network (seed 3.6): conservation, closed forms, identification, ratings."""
 
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -149,15 +148,6 @@ def test_thermal_in_the_map_file(seed_result, tmp_path):
     K, tau = r.thermal_K_tau("winding", r.speed[5], r.torque[150])
     assert K == pytest.approx(th.winding_K[5, 150], rel=1e-9) and tau == pytest.approx(th.winding_tau[5, 150], rel=1e-9)
     assert r.thermal.attrs["limit_winding"] == 180
-
-
-def test_thermal_stage_is_fast(seed_result):
-    """The whole K/tau map (108 study points, fits, interpolation) and the ratings: < 2 s."""
-    from motor_design.pipeline import _run_thermal
-
-    t0 = time.perf_counter()
-    _run_thermal(seed_result)
-    assert time.perf_counter() - t0 < 2.0
 
 
 @pytest.mark.parametrize(

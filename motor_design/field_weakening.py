@@ -351,12 +351,73 @@ def envelope(m: DQMachine, speed, current=None, sign: int = 1) -> Envelope:
     current = np.asarray(m.i_max if current is None else current, dtype=float)
     shape = np.broadcast_shapes(speed.shape, current.shape)
     n = int(np.prod(shape)) or 1
-    out = _mapped("envelope", n)(_row(speed, n), _row(current, n), float(np.sign(sign) or 1), m.params())
+    s = float(np.sign(sign) or 1)
+    out = _mapped("envelope", n)(_row(speed, n), _row(current, n), s, m.params())
     i_d, i_q, t_em, t_sh, p_fe, mode = (np.asarray(o).reshape(shape) for o in out)
+    # With a large resistive drop (R i / V above 0.2) the Newton solves start from poor
+    # guesses (they are exact for R = 0): a dense search of the feasible set's boundary guards
+    # them and replaces the solver's point where it finds more torque. Below that the solver
+    # is validated against brute force (tests), and "no mode" is a real speed limit.
+    sp, cu = np.broadcast_to(speed, shape), np.broadcast_to(current, shape)
+    guard = m.R_s * cu / m.V_max > 0.2
+    if guard.any():
+        gd, gq, gmode = _boundary_search(m, sp[guard], cu[guard], s)
+        g_em = 1.5 * m.pole_pairs * (m.psi_m * gq + (m.L_d - m.L_q) * gd * gq)
+        g_fe = np.asarray(_iron_fn()(gd[None], gq[None], sp[guard][None], m.params())).ravel()
+        g_sh = np.where(gmode > 0, g_em - g_fe, 0.0)
+        better = (gmode > 0) & ((mode[guard] == 0) | (s * g_sh > s * t_sh[guard] + 1e-9 * abs(g_sh)))
+        for arr, new in ((i_d, gd), (i_q, gq), (t_em, g_em), (t_sh, g_sh), (p_fe, g_fe * sp[guard]), (mode, gmode)):
+            sub = arr[guard]
+            sub[better] = new[better]
+            arr[guard] = sub
     return Envelope(
         np.broadcast_to(speed, shape).copy(), np.broadcast_to(current, shape).copy(),
         i_d, i_q, t_em, t_sh, p_fe, mode.astype(np.int8),
     )  # fmt: skip
+
+
+@lru_cache(maxsize=1)
+def _iron_fn() -> ca.Function:
+    """T_fe(i_d, i_q, w_m, params) [N m], the drag of the iron loss (the kernels' model)."""
+    i_d, i_q, wm = ca.SX.sym("i_d"), ca.SX.sym("i_q"), ca.SX.sym("wm")
+    par = ca.SX.sym("par", len(_PARAM_NAMES))
+    return ca.Function("iron_torque", [i_d, i_q, wm, par], [_model(par)["iron_torque"](i_d, i_q, wm)])
+
+
+def _boundary_search(m: DQMachine, speed, current, sign: float, n: int = 2001):
+    """Largest sign * T_em on the boundary of {|i| <= I} intersected with {|v| <= V}: points of
+    the current circle inside the voltage limit and points of the voltage ellipse (eq 3.71
+    with R_s) inside the current circle, n of each. Quadratic near the optimum, so the torque
+    is found to about (pi / n)^2 relative. Returns i_d, i_q and the mode (1 current limit only,
+    2 both, 3 voltage limit only, 0 none)."""
+    w = m.pole_pairs * np.asarray(speed, float)[:, None]
+    I = np.asarray(current, float)[:, None]
+    th = np.linspace(0.0, np.pi, n)[None, :]
+    cd, cq = I * np.cos(th), sign * I * np.sin(th)
+    v2 = (m.R_s * cd - w * m.L_q * cq) ** 2 + (m.R_s * cq + w * (m.L_d * cd + m.psi_m)) ** 2
+    c_ok = v2 <= m.V_max**2
+    t = np.linspace(0.0, 2 * np.pi, 2 * n)[None, :]
+    a, b = m.V_max * np.cos(t), m.V_max * np.sin(t) - w * m.psi_m
+    det = m.R_s**2 + w**2 * m.L_d * m.L_q
+    ed = (m.R_s * a + w * m.L_q * b) / det
+    eq = (-w * m.L_d * a + m.R_s * b) / det
+    e_ok = (ed**2 + eq**2 <= I**2) & (sign * eq >= 0)
+
+    def torque(i_d, i_q):
+        return sign * 1.5 * m.pole_pairs * (m.psi_m * i_q + (m.L_d - m.L_q) * i_d * i_q)
+
+    tc = np.where(c_ok, torque(cd, cq), -np.inf)
+    te = np.where(e_ok, torque(ed, eq), -np.inf)
+    kc, ke = np.argmax(tc, axis=1), np.argmax(te, axis=1)
+    rows = np.arange(len(kc))
+    best_c, best_e = tc[rows, kc], te[rows, ke]
+    use_c = best_c >= best_e
+    i_d = np.where(use_c, cd[rows, kc], ed[rows, ke])
+    i_q = np.where(use_c, cq[rows, kc], eq[rows, ke])
+    found = np.isfinite(np.maximum(best_c, best_e))
+    on_v = np.isclose(v2[rows, kc], m.V_max**2, rtol=1e-3)
+    mode = np.where(~found, 0, np.where(use_c, np.where(on_v, 2, 1), 3)).astype(np.int8)
+    return np.where(found, i_d, 0.0), np.where(found, i_q, 0.0), mode
 
 
 @dataclass(frozen=True)

@@ -201,3 +201,19 @@ def test_regression_salient_machine_near_its_envelope():
         op = operating_points(m, speed, e.torque * 0.995)
         assert op.feasible.all()
         np.testing.assert_array_less(op.current, m.i_max * (1 + 1e-9))
+
+
+@pytest.mark.parametrize("R", [0.02, 0.06])
+@pytest.mark.parametrize("sign", [1, -1])
+def test_large_resistive_drop_against_brute_force(R, sign):
+    """Regression (review): with R_s i_max / V_max of 0.4 the Newton guesses (exact for R_s = 0)
+    failed just above the base speed, and with R_s i_max > V_max (1.2 here) the standstill
+    torque came out 0 instead of the MTPA torque at the current V / R_s. A boundary search
+    guards such machines; the envelope agrees with the brute force within 0.2 %."""
+    m = DQMachine(2, R, 1e-4, 1e-4, 0.05, 20.0, 400.0, 10e6, 6000 * RPM)
+    speed = np.r_[0.0, np.linspace(50 * RPM, m.speed_max, 15)]
+    e = envelope(m, speed, sign=sign)
+    ref = brute_force_envelope(m, speed, sign)
+    np.testing.assert_allclose(e.torque, ref, rtol=2e-3, atol=1e-3 * abs(ref).max())
+    if R * m.i_max > m.V_max:
+        assert abs(e.torque[0]) == pytest.approx(1.5 * 2 * 0.05 * m.V_max / R, rel=2e-3)

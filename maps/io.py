@@ -21,7 +21,7 @@ from scipy.interpolate import RegularGridInterpolator
 from .atomic import atomic_path
 from .schema import ENVELOPE_FIELDS, GRID_FIELDS, SCHEMA, SCHEMA_VERSION, OperatingMaps, ThermalMaps
 
-__all__ = ["write_map_file", "read_map_file", "MotorMaps", "MapFileError"]
+__all__ = ["write_map_file", "read_map_file", "MotorMaps", "MapFileError", "grid_interpolator", "fill_along_torque"]
 
 
 class MapFileError(ValueError):
@@ -109,7 +109,7 @@ def _write_thermal(f, th: ThermalMaps, grid_speed, grid_torque):
 # --------------------------------------------------------------------------- reader
 
 
-def _fill_along_torque(table: np.ndarray) -> np.ndarray:
+def fill_along_torque(table: np.ndarray) -> np.ndarray:
     """NaN replaced by the nearest finite value along the torque axis (rows with none: the
     nearest finite row), so that linear interpolation next to the envelope stays finite.
     The lookups mask what lies outside the envelope afterwards."""
@@ -127,6 +127,13 @@ def _fill_along_torque(table: np.ndarray) -> np.ndarray:
         if good_rows.size:
             out[k] = out[good_rows[np.argmin(np.abs(good_rows - k))]]
     return out
+
+
+def grid_interpolator(speed, torque, table, feasible=None, fill_value=np.nan) -> RegularGridInterpolator:
+    """Bilinear interpolator of a (speed, torque) table, NaN (and points outside ``feasible``)
+    filled along the torque axis first so that it stays finite next to the envelope."""
+    data = np.asarray(table, float) if feasible is None else np.where(feasible, table, np.nan)
+    return RegularGridInterpolator((speed, torque), fill_along_torque(data), bounds_error=False, fill_value=fill_value)
 
 
 class MotorMaps:
@@ -200,9 +207,7 @@ class MotorMaps:
     def _table(self, name):
         if name not in self._interp:
             data = self.grid["p_loss"] if name == "losses" else self.grid[name]
-            self._interp[name] = RegularGridInterpolator(
-                (self.speed, self.torque), _fill_along_torque(data), bounds_error=False, fill_value=np.nan
-            )
+            self._interp[name] = grid_interpolator(self.speed, self.torque, data)
         return self._interp[name]
 
     def _lookup(self, name, speed, torque):
@@ -311,9 +316,7 @@ class MotorMaps:
         for q in ("K", "tau"):
             key = f"{part}_{q}"
             if key not in self._interp:
-                self._interp[key] = RegularGridInterpolator(
-                    (self.speed, self.torque), _fill_along_torque(getattr(self.thermal, key)), bounds_error=False, fill_value=None
-                )
+                self._interp[key] = grid_interpolator(self.speed, self.torque, getattr(self.thermal, key), fill_value=None)
             speed_, torque_ = np.broadcast_arrays(np.asarray(speed, float), np.asarray(torque, float))
             out.append(self._interp[key](np.stack([speed_, torque_], axis=-1)).reshape(speed_.shape))
         return tuple(out)

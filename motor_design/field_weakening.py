@@ -177,14 +177,18 @@ def _newton(residual, x0, *args, steps=NEWTON_STEPS):
     return x, res(x, *args, *free)
 
 
+def _kernel_symbols(*names):
+    """Scalar inputs ``names`` (the first is w_m), the parameter vector and the model."""
+    syms = [ca.SX.sym(n) for n in names]
+    par = ca.SX.sym("par", len(_PARAM_NAMES))
+    M = _model(par)
+    return syms, par, M, M["pp"] * syms[0], M["psi"], M["Ld"], M["Lq"], M["V"]
+
+
 @lru_cache(maxsize=1)
 def _operating_kernel() -> ca.Function:
     """(w_m, T_shaft, i_lim, params) -> minimum-current point meeting the voltage limit."""
-    wm, T, I = ca.SX.sym("wm"), ca.SX.sym("T"), ca.SX.sym("I")
-    par = ca.SX.sym("par", len(_PARAM_NAMES))
-    M = _model(par)
-    w = M["pp"] * wm
-    psi, Ld, Lq, V = M["psi"], M["Ld"], M["Lq"], M["V"]
+    (wm, T, I), par, M, w, psi, Ld, Lq, V = _kernel_symbols("wm", "T", "I")
     t_scale = 1.5 * M["pp"] * psi * I
     d = Lq - Ld
 
@@ -251,11 +255,7 @@ def _operating_kernel() -> ca.Function:
 @lru_cache(maxsize=1)
 def _envelope_kernel() -> ca.Function:
     """(w_m, i_lim, sign, params) -> maximum |torque| point (modes 1, 2, 3)."""
-    wm, I, s = ca.SX.sym("wm"), ca.SX.sym("I"), ca.SX.sym("s")
-    par = ca.SX.sym("par", len(_PARAM_NAMES))
-    M = _model(par)
-    w = M["pp"] * wm
-    psi, Ld, Lq, V = M["psi"], M["Ld"], M["Lq"], M["V"]
+    (wm, I, s), par, M, w, psi, Ld, Lq, V = _kernel_symbols("wm", "I", "s")
     d = Lq - Ld
     args = (ca.vertcat(wm, s, I),)
 

@@ -366,9 +366,7 @@ def _run_thermal(res: "DesignResult") -> None:
 def _thermal_reference_points(res: "DesignResult", net) -> dict:
     """The seed's critical continuous point (30 N m at 3000 rpm, Table 3.14) and this
     machine's most stressed continuous point (continuous torque at its continuous base speed)."""
-    from scipy.interpolate import RegularGridInterpolator
-
-    from maps.io import _fill_along_torque
+    from maps.io import grid_interpolator
     from thermal.identify import hot_spot, identify
     from thermal.network import IDX
     from thermal.solve import Losses, steady_state
@@ -383,8 +381,8 @@ def _thermal_reference_points(res: "DesignResult", net) -> dict:
 
     def losses_at(speed, torque):
         pts = np.array([[speed, torque]])
-        val = {k: float(RegularGridInterpolator((mp.speed, mp.torque), _fill_along_torque(np.where(mp.feasible, mp.grid[k], np.nan)))(pts)[0])
-               for k in ("p_copper", "p_iron", "p_magnet")}  # fmt: skip
+        val = {k: float(grid_interpolator(mp.speed, mp.torque, mp.grid[k], mp.feasible)(pts)[0])
+               for k in ("p_copper", "p_iron", "p_magnet")}
         return val
 
     kc = mp.envelope_row(mp.current_density_continuous)

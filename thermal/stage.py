@@ -5,9 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import RegularGridInterpolator
 
-from maps.io import _fill_along_torque
+from maps.io import grid_interpolator
 from maps.schema import OperatingMaps, ThermalMaps
 
 from .identify import FRACTIONS, StudyResult, hot_spot, identify, interpolate_to_grid
@@ -71,7 +70,7 @@ def run_thermal(
     torque_s = np.where(FRACTIONS[None, :] >= 0, FRACTIONS[None, :] * env_s_max[:, None], -FRACTIONS[None, :] * env_s_min[:, None])
     W_s = np.broadcast_to(speed_s[:, None], torque_s.shape)
     pts = np.stack([W_s, torque_s], axis=-1)
-    look = {k: RegularGridInterpolator((mp.speed, mp.torque), _fill_along_torque(np.where(mp.feasible, v, np.nan)))(pts)
+    look = {k: grid_interpolator(mp.speed, mp.torque, v, mp.feasible)(pts)
             for k, v in (("copper", mp.grid["p_copper"]), ("iron", mp.grid["p_iron"]), ("magnet", p_magnet))}  # fmt: skip
     losses_s = Losses(look["copper"], look["iron"], look["magnet"], iron_teeth_fraction, copper_reference_C)
     study = identify(net, W_s, torque_s, losses_s)

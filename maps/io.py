@@ -306,6 +306,41 @@ class MotorMaps:
         env = self.torque_min(speed)
         return np.where(lim >= 0, 0.0, np.where(lim <= bottom, env, np.maximum(t, env)))  # below every current: no limit
 
+    # ---- plain tables for compiled consumers (the vehicle kernels)
+    def lookup_tables(self, n_levels: int = 257) -> dict:
+        """The maps as plain float arrays on the regular (speed, torque) grid, for consumers
+        that interpolate in compiled loops (``vehicle.model``): NaN outside the machine
+        filled along the torque axis as in :func:`grid_interpolator`, peak torque limits on
+        the grid's speeds (zero beyond the maximum speed), the inverse DC-current tables of
+        seed eq 4.5 on ``n_levels`` regular current levels, and K/tau where the file has
+        them (NaN otherwise). Axes are checked to be regular."""
+        for name, axis in (("speed", self.speed), ("torque", self.torque)):
+            step = np.diff(axis)
+            if len(axis) < 2 or not np.allclose(step, step[0], rtol=1e-9, atol=0):
+                raise MapFileError(f"{self.path}: /grid/{name} is not a regular axis; resample the map first")
+        if self._inverse is None:
+            self._inverse_tables()
+        levels_up = np.linspace(0.0, self._inverse[2], n_levels)
+        levels_down = np.linspace(self._inverse[3], 0.0, n_levels)
+        W, U = np.meshgrid(self.speed, levels_up, indexing="ij")
+        _, D = np.meshgrid(self.speed, levels_down, indexing="ij")
+        t_up = np.nan_to_num(self.max_torque_for_dc_current(W, U))
+        t_down = np.nan_to_num(self.min_torque_for_dc_current(W, D))
+        filled = {k: fill_along_torque(np.where(self.feasible, self.grid[k], np.nan)) for k in ("i_dc", "p_loss")}
+        thermal = {}
+        for part in ("winding", "magnet"):
+            for q in ("K", "tau"):
+                table = getattr(self.thermal, f"{part}_{q}") if self.thermal is not None else np.full(self.feasible.shape, np.nan)
+                thermal[f"{part}_{q}"] = fill_along_torque(np.asarray(table, float))
+        return {
+            "speed": self.speed.astype(float), "torque": self.torque.astype(float),
+            "i_dc": np.nan_to_num(filled["i_dc"]), "p_loss": np.nan_to_num(filled["p_loss"]),
+            "torque_max": np.nan_to_num(self.torque_max(self.speed)), "torque_min": np.nan_to_num(self.torque_min(self.speed)),
+            "dc_levels_up": levels_up, "torque_for_dc_up": t_up, "dc_levels_down": levels_down, "torque_for_dc_down": t_down,
+            "V_dc": float(self.machine["V_dc"]), "inertia": float(self.machine.get("inertia", 0.0)),
+            **thermal,
+        }  # fmt: skip
+
     # ---- thermal
     def thermal_K_tau(self, part, speed, torque):
         """First-order thermal gain K [K/W] and time constant tau [s] of ``part``

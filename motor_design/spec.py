@@ -8,43 +8,39 @@ code never sees a unit suffix. Unknown keys are rejected with the list of expect
 
 from __future__ import annotations
 
-import difflib
 import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 import numpy as np
 from pydantic import (
     AfterValidator,
-    TypeAdapter,
     BaseModel,
-    ConfigDict,
     Field,
-    PlainSerializer,
+    TypeAdapter,
     ValidationError,
     field_validator,
     model_validator,
 )
 
 from vehicle.cycles import available_cycles
+from vehicle.specio import SpecError, load_yaml_mapping
+from vehicle.specio import SpecModel as _Model
+from vehicle.specio import format_validation_error as _format_validation_error
+from vehicle.specio import si_unit as _si
 
 from .materials import CONDUCTORS, MAGNETS, STEELS, Conductor, Magnet, Steel
 from .winding import WindingError, winding_layout
 
-__all__ = ["Spec", "MachineSpec", "SpecError", "load_spec", "parse_spec", "format_validation_error", "schema"]
-
-
-class SpecError(ValueError):
-    """Bad input: the message is one line naming the field, the value and what is allowed."""
-
-
-def _si(scale: float, *metadata):
-    """A float whose spec value is multiplied by ``scale`` to give SI (and divided back
-    when the spec is written out); ``metadata`` (constraints) apply to the spec value."""
-    return Annotated[
-        (float, *metadata, AfterValidator(lambda v: v * scale), PlainSerializer(lambda v: v / scale, return_type=float))
-    ]
+__all__ = [
+    "MachineSpec",
+    "Spec",
+    "SpecError",
+    "format_validation_error",
+    "load_spec",
+    "parse_spec",
+    "schema",
+]
 
 
 Millimetre = _si(1e-3)
@@ -56,49 +52,72 @@ KiloPascal = _si(1e3)
 LitrePerMinute = _si(1e-3 / 60)
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
-
-
 class VehicleSpec(_Model):
     """The vehicle seen by the rear motor (seed 2.2 and 3.2)."""
 
     notes: str = Field("", description="Where the numbers come from.")
     mass: float = Field(alias="mass_kg", gt=0, le=10000, description="Test mass [kg].")
-    road_load_f0: float = Field(alias="road_load_f0_N", ge=0, description="Coast-down f0 [N] (seed eq 2.9).")
-    road_load_f1: float = Field(alias="road_load_f1_N_per_mps", ge=0, description="Coast-down f1 [N/(m/s)].")
-    road_load_f2: float = Field(alias="road_load_f2_N_per_mps2", ge=0, description="Coast-down f2 [N/(m/s)^2].")
-    rolling_radius: float = Field(alias="rolling_radius_m", gt=0.1, lt=1.0, description="Tyre rolling radius [m].")
-    wheel_inertia: float = Field(alias="wheel_inertia_kg_m2", ge=0, description="All four wheels together [kg m^2].")
+    road_load_f0: float = Field(
+        alias="road_load_f0_N", ge=0, description="Coast-down f0 [N] (seed eq 2.9)."
+    )
+    road_load_f1: float = Field(
+        alias="road_load_f1_N_per_mps", ge=0, description="Coast-down f1 [N/(m/s)]."
+    )
+    road_load_f2: float = Field(
+        alias="road_load_f2_N_per_mps2", ge=0, description="Coast-down f2 [N/(m/s)^2]."
+    )
+    rolling_radius: float = Field(
+        alias="rolling_radius_m", gt=0.1, lt=1.0, description="Tyre rolling radius [m]."
+    )
+    wheel_inertia: float = Field(
+        alias="wheel_inertia_kg_m2",
+        ge=0,
+        description="All four wheels together [kg m^2].",
+    )
     motor_inertia: float = Field(
         alias="motor_inertia_estimate_kg_m2",
         ge=0,
         description="Rotor inertia assumed for the requirements, before the motor exists [kg m^2].",
     )
-    rear_transmission_efficiency: float = Field(gt=0, le=1, description="Motor-to-wheel efficiency eta_t [-].")
+    rear_transmission_efficiency: float = Field(
+        gt=0, le=1, description="Motor-to-wheel efficiency eta_t [-]."
+    )
 
 
 class DutySpec(_Model):
     """What the motor must do (seed 3.2)."""
 
-    cycle: str = Field("wltc_seed_variant", description="Cycle name or path to a time_s,speed_kmh CSV.")
+    cycle: str = Field(
+        "wltc_seed_variant", description="Cycle name or path to a time_s,speed_kmh CSV."
+    )
     rear_ratio_candidates: list[Annotated[float, Field(gt=0)]] = Field(min_length=1)
     rear_ratio: float = Field(gt=0, description="Selected motor-to-wheel ratio tau_em.")
     max_electric_speed: KmPerHour = Field(alias="max_electric_speed_kmh", gt=0, le=200)
     hill_start_grade: Percent = Field(alias="hill_start_grade_percent", ge=0, lt=100)
-    hill_start_acceleration: KmhPerSecond = Field(alias="hill_start_acceleration_kmh_s", ge=0, le=30)
-    top_speed_check: KmPerHour = Field(
-        alias="top_speed_check_kmh", gt=0, le=300, description="Speed of the torque-at-max-speed check."
+    hill_start_acceleration: KmhPerSecond = Field(
+        alias="hill_start_acceleration_kmh_s", ge=0, le=30
     )
-    time_0_50_max: float = Field(alias="time_0_50_max_s", gt=0, description="Longest allowed 0-50 km/h time.")
-    nominal_power_fraction: float = Field(1 / 3, gt=0, le=1, description="Nominal / peak power (seed: 1/3).")
+    top_speed_check: KmPerHour = Field(
+        alias="top_speed_check_kmh",
+        gt=0,
+        le=300,
+        description="Speed of the torque-at-max-speed check.",
+    )
+    time_0_50_max: float = Field(
+        alias="time_0_50_max_s", gt=0, description="Longest allowed 0-50 km/h time."
+    )
+    nominal_power_fraction: float = Field(
+        1 / 3, gt=0, le=1, description="Nominal / peak power (seed: 1/3)."
+    )
 
     @field_validator("cycle")
     @classmethod
     def _known_cycle(cls, v: str) -> str:
         if v in available_cycles() or (v.lower().endswith(".csv") and Path(v).exists()):
             return v
-        raise ValueError(f"unknown cycle {v!r}; allowed: {', '.join(available_cycles())} or an existing .csv path")
+        raise ValueError(
+            f"unknown cycle {v!r}; allowed: {', '.join(available_cycles())} or an existing .csv path"
+        )
 
 
 class MagnetSpec(_Model):
@@ -123,7 +142,9 @@ class MagnetSpec(_Model):
 def _named(registry: dict, kind: str):
     def check(v):
         if isinstance(v, str) and v not in registry:
-            raise ValueError(f"unknown {kind} {v!r}; allowed: {', '.join(sorted(registry))} or an inline table")
+            raise ValueError(
+                f"unknown {kind} {v!r}; allowed: {', '.join(sorted(registry))} or an inline table"
+            )
         return v
 
     return check
@@ -132,49 +153,93 @@ def _named(registry: dict, kind: str):
 class MotorSpec(_Model):
     """The motor family and the sizing choices (seed Tables 3.5 and 3.7)."""
 
-    topology: Literal["spm"] = Field(description="Surface-mounted PM machine (the only family sized here).")
+    topology: Literal["spm"] = Field(
+        description="Surface-mounted PM machine (the only family sized here)."
+    )
     poles: int = Field(ge=2, le=64)
     slots: int = Field(ge=3, le=144)
     phases: Literal[3] = 3
-    magnet: Annotated[str | MagnetSpec, AfterValidator(_named(MAGNETS, "magnet"))] = "NdFeB-seed"
+    magnet: Annotated[str | MagnetSpec, AfterValidator(_named(MAGNETS, "magnet"))] = (
+        "NdFeB-seed"
+    )
     steel: Annotated[str, AfterValidator(_named(STEELS, "steel"))] = "M400-50A"
-    conductor: Annotated[str, AfterValidator(_named(CONDUCTORS, "conductor"))] = "copper"
+    conductor: Annotated[str, AfterValidator(_named(CONDUCTORS, "conductor"))] = (
+        "copper"
+    )
     current_density_peak: AmperePerMm2 = Field(
-        alias="current_density_peak_A_mm2", gt=0, le=60, description="rms current density of the peak (transient) rating."
+        alias="current_density_peak_A_mm2",
+        gt=0,
+        le=60,
+        description="rms current density of the peak (transient) rating.",
     )
     current_density_continuous: AmperePerMm2 = Field(
-        alias="current_density_continuous_A_mm2", gt=0, le=60, description="rms current density of the continuous rating."
+        alias="current_density_continuous_A_mm2",
+        gt=0,
+        le=60,
+        description="rms current density of the continuous rating.",
     )
-    stack_length: Millimetre | None = Field(None, alias="stack_length_mm", gt=0, le=2000)
-    length_to_diameter: float | None = Field(None, gt=0, le=10, description="L / D_ro, instead of a length.")
+    stack_length: Millimetre | None = Field(
+        None, alias="stack_length_mm", gt=0, le=2000
+    )
+    length_to_diameter: float | None = Field(
+        None, gt=0, le=10, description="L / D_ro, instead of a length."
+    )
     shear_stress: KiloPascal | None = Field(
-        None, alias="shear_stress_kN_m2", gt=0, le=200, description="Air-gap shear stress sigma (seed eq 3.15)."
+        None,
+        alias="shear_stress_kN_m2",
+        gt=0,
+        le=200,
+        description="Air-gap shear stress sigma (seed eq 3.15).",
     )
     rotor_to_stator_radius_ratio: float = Field(gt=0, lt=1, description="R_ro / R_so.")
     air_gap: Millimetre = Field(alias="air_gap_mm", gt=0, le=20)
     magnet_fraction: float = Field(gt=0, lt=1, description="alpha_m = tau_m / tau_p.")
-    packing_factor: float = Field(gt=0, lt=1, description="Conductor packing factor k_cp.")
-    stacking_factor: float = Field(gt=0, le=1, description="Lamination stacking factor k_st.")
+    packing_factor: float = Field(
+        gt=0, lt=1, description="Conductor packing factor k_cp."
+    )
+    stacking_factor: float = Field(
+        gt=0, le=1, description="Lamination stacking factor k_st."
+    )
     slot_opening: Millimetre = Field(alias="slot_opening_mm", gt=0, le=50)
-    shoe_depth_fraction: float = Field(ge=0, lt=1, description="alpha_sd: shoe depth / tooth width (eq 3.42).")
-    permeance_coefficient: float = Field(gt=0, le=50, description="PC; sets the initial magnet length l_m = PC g.")
+    shoe_depth_fraction: float = Field(
+        ge=0, lt=1, description="alpha_sd: shoe depth / tooth width (eq 3.42)."
+    )
+    permeance_coefficient: float = Field(
+        gt=0, le=50, description="PC; sets the initial magnet length l_m = PC g."
+    )
     design_torque: float | None = Field(
-        None, alias="design_torque_Nm", gt=0, description="Sizing torque; default: the derived peak torque."
+        None,
+        alias="design_torque_Nm",
+        gt=0,
+        description="Sizing torque; default: the derived peak torque.",
     )
     sizing_torque_model: Literal["hanselman", "fundamental"] = Field(
         "hanselman",
         description="Torque equation of the sizing: seed eq 3.52 ('hanselman') or the dq fundamental ('fundamental').",
     )
-    turns_per_coil: int | None = Field(None, ge=1, le=1000, description="Fix N instead of choosing it.")
-    parallel_paths: int | None = Field(
-        None, ge=1, le=64, description="Parallel paths a (a divisor of gcd(slots, pole pairs)); default 1 when N is fixed."
+    turns_per_coil: int | None = Field(
+        None, ge=1, le=1000, description="Fix N instead of choosing it."
     )
-    optimise_magnet_length: bool = Field(True, description="Lengthen l_m until psi_m / L_d = i_max (eq 3.88).")
-    resistance_temperature_C: float = Field(20.0, ge=-40, le=250, description="Copper temperature of R_s [degC].")
+    parallel_paths: int | None = Field(
+        None,
+        ge=1,
+        le=64,
+        description="Parallel paths a (a divisor of gcd(slots, pole pairs)); default 1 when N is fixed.",
+    )
+    optimise_magnet_length: bool = Field(
+        True, description="Lengthen l_m until psi_m / L_d = i_max (eq 3.88)."
+    )
+    resistance_temperature_C: float = Field(
+        20.0, ge=-40, le=250, description="Copper temperature of R_s [degC]."
+    )
 
     @model_validator(mode="after")
     def _check(self):
-        given = [n for n in ("stack_length", "length_to_diameter", "shear_stress") if getattr(self, n) is not None]
+        given = [
+            n
+            for n in ("stack_length", "length_to_diameter", "shear_stress")
+            if getattr(self, n) is not None
+        ]
         if len(given) != 1:
             raise ValueError(
                 "give exactly one of stack_length_mm, length_to_diameter, shear_stress_kN_m2 "
@@ -203,7 +268,11 @@ class MotorSpec(_Model):
         return self
 
     def magnet_material(self) -> Magnet:
-        return MAGNETS[self.magnet] if isinstance(self.magnet, str) else self.magnet.material()
+        return (
+            MAGNETS[self.magnet]
+            if isinstance(self.magnet, str)
+            else self.magnet.material()
+        )
 
     def steel_material(self) -> Steel:
         return STEELS[self.steel]
@@ -245,22 +314,46 @@ class CoolingSpec(_Model):
     winding_limit_C: float = Field(gt=0, le=300)
     magnet_limit_C: float = Field(gt=0, le=300)
     # constructional values of the thermal network (defaults: see thermal.network.CoolingData)
-    housing_thickness: Millimetre = Field(10.0, alias="housing_thickness_mm", gt=0, le=100)
-    jacket_channel_width: Millimetre = Field(10.0, alias="jacket_channel_width_mm", gt=0, le=100)
-    jacket_channel_height: Millimetre = Field(6.0, alias="jacket_channel_height_mm", gt=0, le=100)
-    jacket_coverage: float = Field(0.8, gt=0, le=1, description="Share of the stack length the jacket covers.")
-    air_speed_m_s: float = Field(5.0, gt=0, le=100, description="Air speed along the housing.")
+    housing_thickness: Millimetre = Field(
+        10.0, alias="housing_thickness_mm", gt=0, le=100
+    )
+    jacket_channel_width: Millimetre = Field(
+        10.0, alias="jacket_channel_width_mm", gt=0, le=100
+    )
+    jacket_channel_height: Millimetre = Field(
+        6.0, alias="jacket_channel_height_mm", gt=0, le=100
+    )
+    jacket_coverage: float = Field(
+        0.8, gt=0, le=1, description="Share of the stack length the jacket covers."
+    )
+    air_speed_m_s: float = Field(
+        5.0, gt=0, le=100, description="Air speed along the housing."
+    )
     emissivity: float = Field(0.9, ge=0, le=1)
-    resin_conductivity_W_mK: float = Field(0.2, gt=0, le=10, description="Impregnation resin.")
+    resin_conductivity_W_mK: float = Field(
+        0.2, gt=0, le=10, description="Impregnation resin."
+    )
     liner_thickness: Millimetre = Field(0.3, alias="liner_thickness_mm", gt=0, le=5)
     liner_conductivity_W_mK: float = Field(0.2, gt=0, le=10)
-    interface_gap: Millimetre = Field(0.03, alias="interface_gap_mm", gt=0, le=1, description="Equivalent air gap of press fits.")
-    bearing_resistance_K_W: float = Field(0.5, gt=0, le=100, description="Thermal resistance of one bearing.")
+    interface_gap: Millimetre = Field(
+        0.03,
+        alias="interface_gap_mm",
+        gt=0,
+        le=1,
+        description="Equivalent air gap of press fits.",
+    )
+    bearing_resistance_K_W: float = Field(
+        0.5, gt=0, le=100, description="Thermal resistance of one bearing."
+    )
     magnet_loss_model: Literal["harmonic_estimate", "none"] = Field(
-        "harmonic_estimate", description="Magnet eddy loss from the MMF harmonics (an upper estimate) or none."
+        "harmonic_estimate",
+        description="Magnet eddy loss from the MMF harmonics (an upper estimate) or none.",
     )
     start_temperature_C: float | None = Field(
-        None, ge=-40, le=200, description="Uniform start temperature of the peak-hold times; default: the no-load state."
+        None,
+        ge=-40,
+        le=200,
+        description="Uniform start temperature of the peak-hold times; default: the no-load state.",
     )
 
     @model_validator(mode="after")
@@ -286,14 +379,23 @@ class MapsSpec(_Model):
     """The operating maps (seed 3.5.4) and their grid."""
 
     speed_max: Rpm | None = Field(
-        None, alias="speed_max_rpm", gt=0, le=100000, description="Top of the speed axis; default: the required maximum speed."
+        None,
+        alias="speed_max_rpm",
+        gt=0,
+        le=100000,
+        description="Top of the speed axis; default: the required maximum speed.",
     )
     copper_temperature_C: float | None = Field(
         None, ge=-40, le=250,
         description="Winding temperature of the maps' resistance (losses, DC current, efficiency); default: the motor's resistance_temperature_C.",
     )  # fmt: skip
     n_speed: int = Field(201, ge=3, le=2001)
-    n_torque: int = Field(201, ge=3, le=2001, description="Signed torque points from generating to motoring limit.")
+    n_torque: int = Field(
+        201,
+        ge=3,
+        le=2001,
+        description="Signed torque points from generating to motoring limit.",
+    )
     current_densities: list[_si(1e6, Field(gt=0))] | None = Field(
         None, alias="current_densities_A_mm2", min_length=1,
         description=(
@@ -304,7 +406,9 @@ class MapsSpec(_Model):
 
     def check_peak(self, peak: float, section: str) -> None:
         """The envelopes' current densities must not exceed the peak that sets i_max."""
-        if self.current_densities is not None and max(self.current_densities) > peak * (1 + 1e-12):
+        if self.current_densities is not None and max(self.current_densities) > peak * (
+            1 + 1e-12
+        ):
             raise ValueError(
                 f"maps.current_densities_A_mm2 = {max(self.current_densities) / 1e6:g}: allowed up to "
                 f"{section}.current_density_peak_A_mm2 = {peak / 1e6:g}"
@@ -348,7 +452,9 @@ class IronSpec(_Model):
     yoke_mass_kg: float = Field(gt=0)
     B_teeth_T: float = Field(gt=0, le=3, description="Tooth flux density at no load.")
     B_yoke_T: float = Field(gt=0, le=3, description="Yoke flux density at no load.")
-    magnetizing_fraction: float = Field(gt=0, le=1, description="Air-gap share of L_d and L_q.")
+    magnetizing_fraction: float = Field(
+        gt=0, le=1, description="Air-gap share of L_d and L_q."
+    )
     source: str = Field(min_length=1, description="Where these numbers come from.")
 
 
@@ -363,11 +469,20 @@ class MachineParams(_Model):
     R_s: Milliohm = Field(alias="R_s_mOhm", ge=0, description="Phase resistance.")
     L_d: Microhenry = Field(alias="L_d_uH", gt=0)
     L_q: Microhenry = Field(alias="L_q_uH", gt=0)
-    psi_m: Milliweber = Field(alias="psi_m_mWb", gt=0, description="Peak magnet flux linkage of a phase.")
-    current_rms_peak_A: float = Field(gt=0, description="Peak (transient) rating, rms phase current.")
-    current_rms_continuous_A: float = Field(gt=0, description="Continuous rating, rms phase current.")
+    psi_m: Milliweber = Field(
+        alias="psi_m_mWb", gt=0, description="Peak magnet flux linkage of a phase."
+    )
+    current_rms_peak_A: float = Field(
+        gt=0, description="Peak (transient) rating, rms phase current."
+    )
+    current_rms_continuous_A: float = Field(
+        gt=0, description="Continuous rating, rms phase current."
+    )
     current_density_peak: AmperePerMm2 = Field(
-        alias="current_density_peak_A_mm2", gt=0, le=60, description="rms current density at current_rms_peak_A."
+        alias="current_density_peak_A_mm2",
+        gt=0,
+        le=60,
+        description="rms current density at current_rms_peak_A.",
     )
     speed_max: Rpm = Field(alias="speed_max_rpm", gt=0, le=100000)
     mass_kg: float | None = Field(None, gt=0)
@@ -412,84 +527,15 @@ def schema() -> dict:
     return TypeAdapter(AnySpec).json_schema(by_alias=True)
 
 
-# --------------------------------------------------------------------------- errors
-
-
-def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
-    """The pydantic model class found by following ``loc`` (aliases) from ``model``."""
-    for key in loc:
-        if not (isinstance(model, type) and issubclass(model, BaseModel)):
-            return None
-        field = next((f for n, f in model.model_fields.items() if (f.alias or n) == key), None)
-        if field is None:
-            return None
-        ann = field.annotation
-        candidates = [ann, *getattr(ann, "__args__", ())]
-        model = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
-    return model
-
-
-def _keys(model: type[BaseModel]) -> list[str]:
-    return [f.alias or n for n, f in model.model_fields.items()]
-
-
 def format_validation_error(exc: ValidationError, root: type[BaseModel] = None) -> str:
     """One line for the first error: the field, the value, what is allowed."""
-    root = root or Spec
-    # an unknown key is usually a misspelt one, which also makes a key missing: say it first
-    errors = sorted(exc.errors(include_url=False), key=lambda e: e["type"] != "extra_forbidden")
-    e = errors[0]
-    loc = tuple(x for x in e["loc"] if not (isinstance(x, str) and x in ("str", "MagnetSpec", "IronSpec")))
-    where = ".".join(str(x) for x in loc) or "spec"
-    kind = e["type"]
-    if kind == "extra_forbidden":
-        parent = _model_at(root, loc[:-1]) or root
-        keys = _keys(parent)
-        close = difflib.get_close_matches(str(loc[-1]), keys, n=1)
-        hint = f" (did you mean {close[0]}?)" if close else ""
-        msg = f"{where}: unknown key{hint}; expected one of: {', '.join(keys)}"
-    elif kind == "missing":
-        msg = f"{where}: missing required key"
-    else:
-        text = e["msg"].removeprefix("Value error, ")
-        if kind.startswith(("greater", "less", "too_", "literal", "int_", "float_", "bool_", "string_", "list_", "dict_")) or "input" in e and not isinstance(e["input"], dict):
-            value = e.get("input")
-            msg = f"{where} = {value!r}: {text}"
-        else:
-            msg = f"{where}: {text}"
-    if len(errors) > 1:
-        msg += f" (and {len(errors) - 1} more error{'s' if len(errors) > 2 else ''})"
-    return msg
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A YAML loader that rejects duplicate keys (PyYAML silently keeps the last one)."""
-
-
-def _construct_mapping(loader, node, deep=False):
-    seen = {}
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise SpecError(f"{key}: duplicate key at line {key_node.start_mark.line + 1}")
-        seen[key] = True
-    return yaml.SafeLoader.construct_mapping(loader, node, deep)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+    return _format_validation_error(exc, root or Spec)
 
 
 def parse_spec(text: str, where: str = "spec") -> Spec | MachineSpec:
     """Validate YAML text into a :class:`Spec` (or a :class:`MachineSpec` when it has a
     ``machine`` section); raise :class:`SpecError` on bad input."""
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        line = f" at line {mark.line + 1}" if mark else ""
-        raise SpecError(f"{where}: not valid YAML{line}: {getattr(e, 'problem', e)}") from None
-    if not isinstance(data, dict):
-        raise SpecError(f"{where}: the spec must be a mapping of sections, got {type(data).__name__}")
+    data = load_yaml_mapping(text, where)
     model = MachineSpec if "machine" in data else Spec
     try:
         return model.model_validate(data)

@@ -19,8 +19,11 @@ def test_power_balance_and_efficiency():
     np.testing.assert_allclose(t * w_in - t_out * w_out, G.loss_torque(3, w_in, t) * w_in, rtol=1e-12)
     eta = G.efficiency(3, w_in, t)
     assert np.all(np.diff(eta) > 0) and eta[-1] < G.eta_mesh * G.eta_final
-    # over-run: the wheels drive the engine; the loss still reduces the transmitted torque
-    assert abs(G.output_torque(3, w_in, -50.0)) < 50.0 * G.total_ratio(3)
+    # over-run: the wheels drive the engine; the power leaving the wheels covers the engine's
+    # drag and the gearbox loss, so the wheel torque is larger in magnitude than tau |T_in|
+    t_wheel = G.output_torque(3, w_in, -50.0)
+    assert abs(t_wheel) > 50.0 * G.total_ratio(3)
+    np.testing.assert_allclose(-t_wheel * w_out - 50.0 * w_in, G.loss_torque(3, w_in, -50.0) * w_in, rtol=1e-12)
 
 
 def test_shift_rule_keeps_the_engine_between_1000_and_2500_rpm():

@@ -50,10 +50,12 @@ class Gearbox:
         return self.drag_torque_0 * (speed_in > 0) + self.drag_per_speed * np.abs(speed_in) + mesh
 
     def output_torque(self, gear, speed_in, torque_in):
-        """Wheel torque [N m] for an input torque (traction or over-run): the loss always
-        reduces the transmitted torque's magnitude in the direction of the power flow."""
+        """Wheel torque [N m] for an input torque, forward rotation: the loss torque opposes
+        the rotation, T_out = (T_in - T_loss) tau. In traction it reduces the wheel torque;
+        in over-run (T_in < 0, the wheels drive the engine) the wheels supply the engine's
+        drag plus the loss, so the braking torque at the wheels is the larger."""
         t = np.asarray(torque_in, float)
-        return (t - np.sign(t) * self.loss_torque(gear, speed_in, t)) * self.total_ratio(gear)
+        return (t - self.loss_torque(gear, speed_in, t)) * self.total_ratio(gear)
 
     def efficiency(self, gear, speed_in, torque_in):
         """|P_out / P_in| for traction (torque_in > 0); NaN at zero torque."""

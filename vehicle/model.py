@@ -60,6 +60,7 @@ STRATEGIES = {"conventional": CONVENTIONAL, "p4_regen": P4_REGEN, "p1f_regen": P
 ENERGY_TERMS = (
     # work put in
     "engine_work",  # int T_ice w_ice (brake torque; negative in over-run: the drag)
+    "engine_traction_work",  # int max(T_ice, 0) w_ice: the engine's positive (fired) work
     "engine_sync_work",  # engine spin-up at shifts and restarts (see module docstring)
     "p4_mech",  # int T_p4 w_p4, shaft work of the rear machine (negative when generating)
     "p1f_mech",  # int T_p1f w_p1f
@@ -220,7 +221,7 @@ class Configs(NamedTuple):
     strategy: np.ndarray  # see STRATEGIES
     friction_brakes: np.ndarray  # 1 = on, 0 = off (seed 2.3 study)
     clutch_open_braking: np.ndarray  # 1 = open the clutch when braking electrically
-    throttle_in_braking: np.ndarray  # 0 = fuel cut in every braking (study), 1 = driver may fire
+    throttle_in_braking: np.ndarray  # 0 = fuel cut and the P4 may motor against the drag (study); 1 = the driver may fire
     start_stop: np.ndarray  # 1 = engine off when not needed
     ideal_p4: np.ndarray  # 1 = lossless, unlimited P4 (seed 2.3 assumption)
     ideal_p1f: np.ndarray
@@ -233,6 +234,8 @@ class Configs(NamedTuple):
     coolant_temperature: np.ndarray  # degC, motor thermal model reference
     battery_temperature0: np.ndarray  # degC (and its ambient)
     motor_rise0: np.ndarray  # initial winding rise above coolant [K]
+    track_above: np.ndarray  # m/s: the driver's max error counts where the reference is above it
+    traction_allowed: np.ndarray  # 0: the driver only brakes (seed 2.3 ramps): no throttle, ever
 
 
 # ---------------------------------------------------------------- compiled helpers
@@ -421,7 +424,8 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
 
         # ---- driver: feed-forward + PI
         e0 = v_ref0 - v
-        e_max = max(e_max, abs(e0))
+        if v_ref0 > c.track_above[j] or v_ref0 == 0.0 and c.track_above[j] == 0.0:
+            e_max = max(e_max, abs(e0))
         a_dem = (v_ref1 - v_ref0) / dt + c.kp[j] * e0 + c.ki[j] * integ
         if v <= 0.0 and v_ref1 <= 0.0:
             a_dem = 0.0
@@ -431,7 +435,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
         F_res = (c.f0[j] * math.cos(alpha) + c.f1[j] * v_pred + c.f2[j] * v_pred * v_pred) if moving else 0.0
         F_gr = M * G * math.sin(alpha)
         F_tyre = M * a_dem + F_res + F_gr  # tyre force the demand needs (without rotating parts)
-        braking = F_tyre < 0.0
+        braking = F_tyre < 0.0 or c.traction_allowed[j] < 0.5
 
         # ---- P4 capability (map envelope, battery limits, deratings; seed 4.3.1)
         w_m = v_pred / R * i_r
@@ -508,7 +512,23 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
 
         # engine-speed jump between steps (shift, clutch opening or closing, stop, restart)
         jump = 0.5 * J_e * (w_e0 * w_e0 - w_e_prev * w_e_prev)
-        if jump > 0:
+        if jump > 0 and braking and clutch == LOCKED and w_e_prev > 0:
+            # a down-shift in over-run: the clutch spins the engine up from the vehicle's
+            # kinetic energy, J w_new (w_new - w_old), and dissipates J (w_new - w_old)^2 / 2
+            M_rest = M_eff - J_front
+            v_new = v
+            for _ in range(4):  # the engine's target speed follows the (slightly) slower car
+                w_e0 = v_new / R * ratio
+                draw = J_e * w_e0 * (w_e0 - w_e_prev)
+                v_new = math.sqrt(max(v * v - 2.0 * draw / M_rest, 0.0))
+            w_e0 = v_new / R * ratio
+            jump = 0.5 * J_e * (w_e0 * w_e0 - w_e_prev * w_e_prev)
+            draw = 0.5 * M_rest * (v * v - v_new * v_new)
+            energy[j, _E.kinetic_vehicle] += 0.5 * M * (v_new * v_new - v * v)
+            energy[j, _E.kinetic_rotating] += 0.5 * (M_rest - M) * (v_new * v_new - v * v)
+            energy[j, _E.clutch_loss] += draw - jump
+            v = v_new
+        elif jump > 0:  # the engine spins itself up (fired: a blip, or a restart)
             energy[j, _E.engine_sync_work] += jump
             energy[j, _E.fuel_mass] += jump * p.e_marginal_fuel
         else:
@@ -617,6 +637,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
             t_front = t_e + t_crank
             energy[j, _E.gearbox_loss] += _gear_loss(p, w_in, t_front) * w_e_bar * dt
             energy[j, _E.engine_work] += t_e * w_e_bar * dt
+            energy[j, _E.engine_traction_work] += max(t_e, 0.0) * w_e_bar * dt
             w_e1 = v1 / R * ratio
             t_out = t_front - (J_e + J_b * p.b_ratio**2) * (w_e1 - w_e0) / dt  # eq 2.16, net of inertia
             if t_out < 0:
@@ -639,6 +660,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
             w_in_bar = w_e_bar
             energy[j, _E.gearbox_loss] += _gear_loss(p, w_in, t_clutch) * w_in_bar * dt
             energy[j, _E.engine_work] += t_e * p.e_idle_speed * dt
+            energy[j, _E.engine_traction_work] += max(t_e, 0.0) * p.e_idle_speed * dt
             energy[j, _E.clutch_loss] += t_clutch * (p.e_idle_speed - w_in_bar) * dt
             fuel = _engine_fuel(p, p.e_idle_speed, t_e)
             w_e_end = p.e_idle_speed
@@ -739,7 +761,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
 
     # the engine's remaining spin energy (it is stopped or idles at the end): stays stored
     energy[j, _E.fuel_energy] = energy[j, _E.fuel_mass] * p.fuel_lhv
-    energy[j, _E.driver_max_error] = max(e_max, abs(ref[j, n_steps] - v))
+    energy[j, _E.driver_max_error] = max(e_max, abs(ref[j, n_steps] - v)) if c.track_above[j] == 0.0 else e_max
     final[j, 0] = v
     final[j, 1] = soc
     final[j, 2] = rise_w

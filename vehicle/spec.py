@@ -230,6 +230,7 @@ def build_configs(spec: VehicleSpec, n: int = 1, **overrides) -> Configs:
         max_electric_speed=ems.max_electric_speed, n_parallel=float(spec.battery.n_parallel),
         soc0=spec.battery.soc_initial, aux_power=ems.aux_power, kp=spec.driver.kp, ki=spec.driver.ki,
         coolant_temperature=spec.coolant_temperature, battery_temperature0=spec.battery.temperature, motor_rise0=0.0,
+        track_above=0.0, traction_allowed=1.0,
     )  # fmt: skip
     unknown = set(overrides) - set(Configs._fields)
     if unknown:

@@ -1,0 +1,291 @@
+"""The regenerative-braking energy analysis of seed chapter 2 (section 2.3, Figs 2.3-2.12).
+
+Braking ramps from 20 to 100 km/h at several constant decelerations, without friction
+brakes, for three architectures:
+
+* **P1f**: the belt starter-generator brakes through the belt, the engine (fuel cut, its
+  drag), the clutch (closed), gearbox and differential (seed 2.3.1, eqs 2.18-2.27);
+* **P4, clutch closed**: the rear machine brakes the rear axle while the front axle drags
+  the engine (eqs 2.28-2.39);
+* **P4, clutch open**: the engine is disconnected (eqs 2.40-2.41).
+
+As in the seed, the electric machines and the battery are lossless and unlimited here (the
+study is about the mechanical chain; ``ideal_machines=False`` uses the map file's limits).
+The belt keeps its slip limit, which is what restricts P1f to small decelerations; where a
+ramp cannot be followed (the belt slips, or the engine drag alone exceeds the deceleration)
+the run is flagged.
+
+Every energy is the integral of its torque or force times speed where that torque or force
+is negative (braking), as the seed's equations say. The kinetic energy is E_v = M V0^2 / 2
+(eq 2.18); the rotating parts (wheels, engine, machines) give their own kinetic energy to
+the components downstream of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model import P1F_REGEN, P4_REGEN, simulate
+from ..spec import VehicleSpec, build_configs, build_plant, ideal_motor_tables
+
+__all__ = ["ARCHITECTURES", "BrakingStudy", "braking_ramps", "run_braking_study", "write_braking_report"]
+
+ARCHITECTURES = ("p1f", "p4_closed", "p4_open")
+LABELS = {"p1f": "P1f", "p4_closed": "P4, clutch closed", "p4_open": "P4, clutch open"}
+DEFAULT_SPEEDS_KMH = tuple(range(20, 101, 10))
+DEFAULT_DECELERATIONS = (0.3, 0.6, 1.0, 1.2, 1.5, 2.1, 2.9)  # m/s^2 (seed Figs 2.3-2.12 use 0.6 ... 2.9)
+
+
+def braking_ramps(speeds_kmh, decelerations, dt: float, coast_s: float = 30.0) -> np.ndarray:
+    """Reference speed [m/s] of every (speed, deceleration) ramp down to rest, padded with
+    ``coast_s`` seconds at rest; shape (n_speed * n_decel, n_steps + 1)."""
+    V0 = np.repeat(np.asarray(speeds_kmh, float) / 3.6, len(decelerations))
+    a = np.tile(np.asarray(decelerations, float), len(speeds_kmh))
+    n = int(np.ceil((np.max(V0 / a) + coast_s) / dt))
+    t = np.arange(n + 1) * dt
+    return np.maximum(V0[:, None] - a[:, None] * t[None, :], 0.0)
+
+
+@dataclass
+class BrakingStudy:
+    """Energies [J] of every (architecture, speed, deceleration): arrays of shape
+    (n_speed, n_decel) under ``energy[arch][name]``, plus the derived shares."""
+
+    speeds_kmh: np.ndarray
+    decelerations: np.ndarray
+    mass: float
+    energy: dict
+    followed: dict  # arch -> bool (n_speed, n_decel): the ramp was followed within 2 km/h
+    rear_efficiency: float = 0.95
+
+    @property
+    def kinetic(self) -> np.ndarray:
+        """E_v = M V0^2 / 2 (seed eq 2.18), (n_speed, n_decel)."""
+        V0 = self.speeds_kmh[:, None] / 3.6 + 0 * self.decelerations[None, :]
+        return 0.5 * self.mass * V0**2
+
+    def at_motor(self, arch: str) -> np.ndarray:
+        """|energy reaching the machine| (eq 2.22 for P1f, 2.31 for P4)."""
+        e = self.energy[arch]
+        return -(e["p1f_neg"] if arch == "p1f" else e["p4_neg"])
+
+    def recovered_fraction(self, arch: str) -> np.ndarray:
+        return self.at_motor(arch) / self.kinetic
+
+    def dissipation_shares(self, arch: str) -> dict:
+        """Shares of the total dissipation |E_v| - |E_em| per component (seed Figs 2.5, 2.8),
+        each a telescoping difference of the energies along the chain, so they sum to 1.
+
+        P1f (eqs 2.23-2.27): road load, front powertrain, engine, belt drive.
+        P4 (eqs 2.35-2.39): road load, rear powertrain, and the front axle split into the
+        front powertrain and the engine (the seed's eq 2.37 writes the front difference with
+        the opposite sign; energy flows from the wheels into the engine here)."""
+        e = self.energy[arch]
+        Ev = self.kinetic
+        wf, wr = -e["wheels_front_neg"], -e["wheels_rear_neg"]
+        em = self.at_motor(arch)
+        total = Ev - em
+        if arch == "p1f":
+            co, fead = -e["clutch_out_neg"], -e["fead_neg"]
+            parts = {"road load": Ev - wf - wr, "front powertrain": wf + wr - co, "engine": co - fead, "belt drive": fead - em}
+        else:
+            ice = -e["ice_neg"]
+            parts = {"road load": Ev - wf - wr, "rear powertrain": wr - em, "front powertrain": wf - ice, "engine": ice}
+        return {k: v / total for k, v in parts.items()}
+
+
+def run_braking_study(spec: VehicleSpec, speeds_kmh=DEFAULT_SPEEDS_KMH, decelerations=DEFAULT_DECELERATIONS,
+                      dt: float = 0.02, ideal_machines: bool = True, motor: dict | None = None) -> BrakingStudy:  # fmt: skip
+    """Run every ramp for the three architectures in one compiled batch."""
+    speeds = np.asarray(speeds_kmh, float)
+    decels = np.asarray(decelerations, float)
+    ref = braking_ramps(speeds, decels, dt)
+    n = ref.shape[0]
+    plant = build_plant(spec, motor=ideal_motor_tables() if ideal_machines and motor is None else motor)
+    cases = {
+        "p1f": dict(strategy=P1F_REGEN, clutch_open_braking=0.0),
+        "p4_closed": dict(strategy=P4_REGEN, clutch_open_braking=0.0),
+        "p4_open": dict(strategy=P4_REGEN, clutch_open_braking=1.0),
+    }
+    # followed: within 2 km/h while the reference is above 10 km/h (below about 5 km/h the
+    # clutch must open in first gear, and without friction brakes the P1f car then coasts)
+    cfgs = [build_configs(spec, n, friction_brakes=0.0, throttle_in_braking=0.0, start_stop=1.0, track_above=10 / 3.6, traction_allowed=0.0,
+                          ideal_p4=float(ideal_machines), ideal_p1f=float(ideal_machines), **kw) for kw in cases.values()]  # fmt: skip
+    batch = type(cfgs[0])(*(np.concatenate(f) for f in zip(*cfgs)))
+    res = simulate(plant, batch, np.vstack([ref] * len(cases)), dt=dt)
+    shape = (len(speeds), len(decels))
+    energy, followed = {}, {}
+    for k, arch in enumerate(cases):
+        sl = slice(k * n, (k + 1) * n)
+        energy[arch] = {name: v[sl].reshape(shape) for name, v in res.energy.items()}
+        # and without traction from the engine (the driver would otherwise keep some throttle
+        # where road load and engine drag alone decelerate more than the ramp)
+        followed[arch] = (energy[arch]["driver_max_error"] * 3.6 < 2.0) & (energy[arch]["engine_traction_work"] == 0.0)
+    return BrakingStudy(speeds, decels, spec.chassis.mass, energy, followed, spec.rear_axle.efficiency)
+
+
+# ------------------------------------------------------------------ report and figures
+def _nearest(values, wanted):
+    return [int(np.argmin(np.abs(np.asarray(values) - w))) for w in wanted]
+
+
+def _energy_figure(study, arch, against, picks, path):
+    import matplotlib.pyplot as plt
+
+    e = study.energy[arch]
+    curves = [("kinetic E_v", study.kinetic, "k:"), ("wheels", -(e["wheels_front_neg"] + e["wheels_rear_neg"]), "k-.")]
+    if arch == "p1f":
+        curves += [("clutch out", -e["clutch_out_neg"], "r.-"), ("ICE out (FEAD side)", -e["fead_neg"], "r--")]
+    elif arch == "p4_closed":
+        curves += [("rear wheels", -e["wheels_rear_neg"], "b-."), ("ICE (drag)", -e["ice_neg"], "r-."),
+                   ("ICE out (clutch side)", -e["ice_out_neg"], "r--"), ("front wheels", -e["wheels_front_neg"], "r-")]  # fmt: skip
+    else:
+        res = study.kinetic + e["wheels_front_neg"] + e["wheels_rear_neg"]
+        curves += [("road load dissipation", res, "r-")]
+    curves += [("at the machine", study.at_motor(arch), "k-")]
+    fig, axes = plt.subplots(len(picks), 1, figsize=(6.5, 2.6 * len(picks)), sharex=True)
+    for ax, i in zip(np.atleast_1d(axes), picks):
+        for label, y, style in curves:
+            if against == "speed":
+                ax.plot(study.speeds_kmh, y[:, i] / 1e3, style, label=label)
+            else:
+                ax.plot(study.decelerations, y[i, :] / 1e3, style, label=label)
+        title = f"-{study.decelerations[i]:g} m/s$^2$" if against == "speed" else f"{study.speeds_kmh[i]:g} km/h"
+        ax.set_title(f"{LABELS[arch]}: {title}", fontsize=9)
+        ax.set_ylabel("energy [kJ]")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].legend(fontsize=7)
+    np.atleast_1d(axes)[-1].set_xlabel("initial speed [km/h]" if against == "speed" else "deceleration [m/s$^2$]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _shares_figure(study, arch, picks, path):
+    import matplotlib.pyplot as plt
+
+    shares = study.dissipation_shares(arch)
+    fig, axes = plt.subplots(len(picks), 1, figsize=(6.5, 2.4 * len(picks)), sharex=True)
+    colours = {"road load": "k", "front powertrain": "g", "rear powertrain": "tab:olive", "engine": "b", "belt drive": "r"}
+    x = np.arange(len(study.decelerations))
+    w = 0.8 / len(shares)
+    for ax, i in zip(np.atleast_1d(axes), picks):
+        for k, (name, s) in enumerate(shares.items()):
+            ax.bar(x + k * w, 100 * s[i], w, color=colours[name], label=name)
+        ax.set_title(f"{LABELS[arch]}: {study.speeds_kmh[i]:g} km/h", fontsize=9)
+        ax.set_ylabel("share [%]")
+        ax.grid(alpha=0.3, axis="y")
+    ax = np.atleast_1d(axes)[-1]
+    ax.set_xticks(x + 0.4 - w / 2, [f"-{a:g}" for a in study.decelerations])
+    ax.set_xlabel("deceleration [m/s$^2$]")
+    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _comparison_figure(study, against, picks, path):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(picks), 1, figsize=(6.5, 2.6 * len(picks)), sharex=True)
+    styles = {"p4_open": "k-", "p4_closed": "m--", "p1f": "go-"}
+    for ax, i in zip(np.atleast_1d(axes), picks):
+        sel = (slice(None), i) if against == "speed" else (i, slice(None))
+        x = study.speeds_kmh if against == "speed" else study.decelerations
+        ax.plot(x, study.kinetic[sel] / 1e3, "r-", label="kinetic E_v")
+        for arch in ("p4_open", "p4_closed", "p1f"):
+            y = np.where(study.followed[arch], study.at_motor(arch), np.nan)[sel]
+            ax.plot(x, y / 1e3, styles[arch], ms=3, label=f"at the {LABELS[arch]} machine")
+        title = f"-{study.decelerations[i]:g} m/s$^2$" if against == "speed" else f"{study.speeds_kmh[i]:g} km/h"
+        ax.set_title(title, fontsize=9)
+        ax.set_ylabel("energy [kJ]")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].legend(fontsize=7)
+    np.atleast_1d(axes)[-1].set_xlabel("initial speed [km/h]" if against == "speed" else "deceleration [m/s$^2$]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_braking_report(study: BrakingStudy, out: Path, plots: bool = True) -> list[Path]:
+    """The table of recovered fractions (markdown + CSV) and the figures of seed 2.3."""
+    from maps.atomic import atomic_write_text
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    rows = ["architecture,speed_kmh,deceleration_mps2,kinetic_kJ,at_machine_kJ,fraction,followed"]
+    for arch in ARCHITECTURES:
+        frac = study.recovered_fraction(arch)
+        for i, V in enumerate(study.speeds_kmh):
+            for k, a in enumerate(study.decelerations):
+                rows.append(f"{arch},{V:g},{a:g},{study.kinetic[i, k] / 1e3:.4f},{study.at_motor(arch)[i, k] / 1e3:.4f},{frac[i, k]:.5f},{int(study.followed[arch][i, k])}")
+    written.append(atomic_write_text(out / "braking_study.csv", "\n".join(rows) + "\n"))
+    lines = ["# Regenerative braking: energy reaching the machine / kinetic energy (seed 2.3)", "",
+             "Braking ramps to rest without friction brakes; machines lossless (seed 2.3). "
+             "A dash: the ramp could not be followed within 2 km/h without engine traction (belt slip, or road load "
+             "and engine drag decelerating more than the ramp).", ""]  # fmt: skip
+    for arch in ARCHITECTURES:
+        frac = study.recovered_fraction(arch)
+        lines += [f"## {LABELS[arch]}", "", "| V0 [km/h] | " + " | ".join(f"-{a:g} m/s²" for a in study.decelerations) + " |",
+                  "|---|" + "---|" * len(study.decelerations)]  # fmt: skip
+        for i, V in enumerate(study.speeds_kmh):
+            cells = [f"{100 * f:.1f} %" if ok else "–" for f, ok in zip(frac[i], study.followed[arch][i])]
+            lines.append(f"| {V:g} | " + " | ".join(cells) + " |")
+        lines.append("")
+    lines += _ordering_lines(study)
+    written.append(atomic_write_text(out / "braking_study.md", "\n".join(lines) + "\n"))
+    if plots:
+        sp = _nearest(study.decelerations, (0.6, 1.0, 1.2))
+        pp = _nearest(study.decelerations, (1.0, 2.1, 2.9))
+        vs = _nearest(study.speeds_kmh, (20, 60, 100))
+        figs = [
+            ("fig_2_3_p1f_energy_vs_speed.png", lambda p: _energy_figure(study, "p1f", "speed", sp, p)),
+            ("fig_2_4_p1f_energy_vs_deceleration.png", lambda p: _energy_figure(study, "p1f", "decel", vs, p)),
+            ("fig_2_5_p1f_dissipation_shares.png", lambda p: _shares_figure(study, "p1f", vs, p)),
+            ("fig_2_6_p4_closed_energy_vs_speed.png", lambda p: _energy_figure(study, "p4_closed", "speed", pp, p)),
+            ("fig_2_7_p4_closed_energy_vs_deceleration.png", lambda p: _energy_figure(study, "p4_closed", "decel", vs, p)),
+            ("fig_2_8_p4_closed_dissipation_shares.png", lambda p: _shares_figure(study, "p4_closed", vs, p)),
+            ("fig_2_9_p4_open_energy_vs_speed.png", lambda p: _energy_figure(study, "p4_open", "speed", pp, p)),
+            ("fig_2_10_p4_open_energy_vs_deceleration.png", lambda p: _energy_figure(study, "p4_open", "decel", vs, p)),
+            ("fig_2_11_comparison_vs_speed.png", lambda p: _comparison_figure(study, "speed", sp, p)),
+            ("fig_2_12_comparison_vs_deceleration.png", lambda p: _comparison_figure(study, "decel", vs, p)),
+        ]
+        for name, draw in figs:
+            tmp = out / f".{name}.tmp.png"
+            draw(tmp)
+            tmp.replace(out / name)
+            written.append(out / name)
+    return written
+
+
+def _ordering_lines(study: BrakingStudy) -> list[str]:
+    """The seed's conclusions, checked on these numbers."""
+    open_, closed, p1f = (study.at_motor(a) for a in ("p4_open", "p4_closed", "p1f"))
+    ok = study.followed["p1f"]
+    better = (p1f > closed) & ok
+    lines = ["## The seed's ordering, checked", "",
+             f"- P4 with the clutch open recovers more than with it closed at every point: "
+             f"{'yes' if np.all(open_ > closed) else 'no'} (smallest margin {np.min((open_ - closed) / study.kinetic) * 100:.1f} % of E_v)."]  # fmt: skip
+    if better.any():
+        i, k = np.nonzero(better)
+        pts = ", ".join(f"{study.speeds_kmh[a]:g} km/h at -{study.decelerations[b]:g}" for a, b in zip(i, k))
+        lines.append(f"- P1f recovers more than P4 with the clutch closed at: {pts}.")
+        lines.append(f"  Largest speed where it does: {study.speeds_kmh[i].max():g} km/h; largest deceleration: {study.decelerations[k].max():g} m/s².")
+    else:
+        lines.append("- P1f never recovers more than P4 with the clutch closed on this grid.")
+    # P4 closed at another rear-path efficiency: its machine energy scales with eta_r (the
+    # generating path gives the machine eta_r of the rear-wheel energy), so the break-even
+    # efficiency below which P1f recovers more is eta_r * E_P1f / E_P4,closed
+    eta_star = study.rear_efficiency * p1f / closed
+    lines.append(f"- Rear-path efficiency of this run: {study.rear_efficiency:.3f}. Below the break-even efficiency "
+                 "eta* = eta_r E_P1f / E_P4,closed P1f would recover more than P4 with the clutch closed:")  # fmt: skip
+    lines += ["", "| V0 [km/h] | " + " | ".join(f"-{a:g} m/s²" for a in study.decelerations) + " |", "|---|" + "---|" * len(study.decelerations)]
+    for i, V in enumerate(study.speeds_kmh):
+        lines.append(f"| {V:g} | " + " | ".join(f"{x:.3f}" if o else "–" for x, o in zip(eta_star[i], ok[i])) + " |")
+    lines.append("")
+    lines.append(f"- P1f could follow the ramp (belt without gross slip) up to -{study.decelerations[ok.any(axis=0)].max():g} m/s².")
+    return lines + [""]

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CellTable", "CELL_4AH4_NMC", "ocv_nmc_graphite", "pack_current"]
+__all__ = ["CELL_4AH4_NMC", "CellTable", "ocv_nmc_graphite", "pack_current"]
 
 _X0, _X100 = 0.0279, 0.9014  # negative electrode stoichiometry at 0 and 100 % SoC (Chen 2020)
 _Y0, _Y100 = 0.9084, 0.2661  # positive electrode
@@ -103,7 +103,7 @@ class CellTable:
     def pack(self, n_parallel, soc):
         """Pack open-circuit voltage, discharge/charge resistance and current limits at ``soc``."""
         n = np.asarray(n_parallel, float)
-        f = lambda y: np.interp(soc, self.soc, y)  # noqa: E731
+        f = lambda y: np.interp(soc, self.soc, y)
         return (f(self.voc) * self.n_series, f(self.r_discharge) * self.n_series / n, f(self.r_charge) * self.n_series / n,
                 f(self.i_discharge_max) * n, f(self.i_charge_max) * n)  # fmt: skip
 

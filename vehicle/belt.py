@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Belt", "BELT_BSG"]
+__all__ = ["BELT_BSG", "Belt"]
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
-__all__ = ["Engine", "EngineMap", "ENGINE_1_4_TURBO", "GASOLINE_LHV", "GASOLINE_DENSITY"]
+__all__ = ["ENGINE_1_4_TURBO", "GASOLINE_DENSITY", "GASOLINE_LHV", "Engine", "EngineMap"]
 
 GASOLINE_LHV = 43.0e6  # J/kg, lower heating value of EN 228 gasoline (Guzzella and Onder, Table A.1)
 GASOLINE_DENSITY = 0.745  # kg/l at 15 degC (EN 228 range 0.720-0.775)

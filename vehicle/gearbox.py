@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Gearbox", "GEARBOX_6AMT", "next_gear"]
+__all__ = ["GEARBOX_6AMT", "Gearbox", "next_gear"]
 
 RPM = np.pi / 30
 

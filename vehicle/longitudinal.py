@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Chassis", "CHASSIS_C_SUV", "road_load", "axle_loads", "adhesion_limits", "brake_torques", "G"]
+__all__ = ["CHASSIS_C_SUV", "Chassis", "G", "adhesion_limits", "axle_loads", "brake_torques", "road_load"]
 
 G = 9.80665  # m/s^2
 

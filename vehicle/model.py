@@ -47,8 +47,18 @@ import numba as nb
 import numpy as np
 
 __all__ = [
-    "CONVENTIONAL", "P4_REGEN", "P1F_REGEN", "SIMPLE_HYBRID", "STRATEGIES",
-    "ENERGY_TERMS", "TRACE_FIELDS", "Plant", "Configs", "simulate", "BatchResult", "G",
+    "CONVENTIONAL",
+    "ENERGY_TERMS",
+    "P1F_REGEN",
+    "P4_REGEN",
+    "SIMPLE_HYBRID",
+    "STRATEGIES",
+    "TRACE_FIELDS",
+    "BatchResult",
+    "Configs",
+    "G",
+    "Plant",
+    "simulate",
 ]  # fmt: skip
 
 G = 9.80665
@@ -336,8 +346,7 @@ def _battery_current(voc, r, power):
     """Cell-pack current [A] for a terminal power [W] (zero-order model, seed eq 4.3):
     P = (V_oc - R I) I. Beyond the largest power V_oc^2 / 4R the current of that power."""
     disc = voc * voc - 4.0 * r * power
-    if disc < 0.0:
-        disc = 0.0
+    disc = max(disc, 0.0)
     return (voc - math.sqrt(disc)) / (2.0 * r)
 
 
@@ -381,9 +390,9 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
     has_p4 = strategy == P4_REGEN or strategy == SIMPLE_HYBRID
     has_p1f = strategy == P1F_REGEN
     J_w = c.wheel_inertia[j]
-    J_e = p.e_inertia
     J_m = p.m_inertia if has_p4 else 0.0
     J_b = p.b_inertia if has_p1f else 0.0
+    J_e = p.e_inertia + J_b * p.b_ratio**2  # crankshaft, flywheel and (P1f) the belt-driven rotor
     n_par = c.n_parallel[j]
     cap_As = n_par * p.c_capacity_Ah * 3600.0
     belt_limit = _belt_max_crank_torque(p)
@@ -503,7 +512,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
 
         if clutch == LOCKED:
             w_e0 = v / R * ratio
-            J_front = (J_e + J_b * p.b_ratio**2) * (ratio / R) ** 2
+            J_front = J_e * (ratio / R) ** 2
         else:
             w_e0 = p.e_idle_speed if engine_on else 0.0
             J_front = 0.0
@@ -639,12 +648,12 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
             energy[j, _E.engine_work] += t_e * w_e_bar * dt
             energy[j, _E.engine_traction_work] += max(t_e, 0.0) * w_e_bar * dt
             w_e1 = v1 / R * ratio
-            t_out = t_front - (J_e + J_b * p.b_ratio**2) * (w_e1 - w_e0) / dt  # eq 2.16, net of inertia
+            t_out = t_front - J_e * (w_e1 - w_e0) / dt  # eq 2.16, net of inertia
             if t_out < 0:
                 energy[j, _E.clutch_out_neg] += t_out * w_e_bar * dt
             if t_e < 0:
                 energy[j, _E.ice_neg] += t_e * w_e_bar * dt
-                energy[j, _E.ice_out_neg] += (t_e - J_e * (w_e1 - w_e0) / dt) * w_e_bar * dt
+                energy[j, _E.ice_out_neg] += (t_e - p.e_inertia * (w_e1 - w_e0) / dt) * w_e_bar * dt
             if t_crank < 0:
                 energy[j, _E.fead_neg] += t_crank * w_e_bar * dt
             if t_p1f != 0:
@@ -693,9 +702,9 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
             tw = _interp2(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_tau_w, w_m_bar, t_m)
             km = _interp2(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_K_m, w_m_bar, t_m)
             tm = _interp2(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_tau_m, w_m_bar, t_m)
-            if tw > 0 and kw == kw:
+            if tw > 0 and not math.isnan(kw):
                 rise_w = kw * loss + (rise_w - kw * loss) * math.exp(-dt / tw)
-            if tm > 0 and km == km:
+            if tm > 0 and not math.isnan(km):
                 rise_m = km * loss + (rise_m - km * loss) * math.exp(-dt / tm)
 
         # battery (seed eqs 4.2-4.4), for the hybrid strategy

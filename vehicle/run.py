@@ -16,7 +16,7 @@ from .cycles import DriveCycle, load_cycle
 from .engine import GASOLINE_DENSITY
 from .model import Configs, Plant, simulate
 
-__all__ = ["CycleRun", "resample", "run_cycle", "energy_balance", "SOURCES", "SINKS"]
+__all__ = ["SINKS", "SOURCES", "CycleRun", "energy_balance", "resample", "run_cycle"]
 
 SOURCES = ("engine_work", "engine_sync_work", "p4_mech", "p1f_mech", "standstill_hold")
 SINKS = (

@@ -25,9 +25,15 @@ from .belt import BELT_BSG, Belt
 from .engine import ENGINE_1_4_TURBO, GASOLINE_LHV, EngineMap
 from .gearbox import GEARBOX_6AMT, Gearbox
 from .model import STRATEGIES, Configs, Plant
-from .specio import SpecError, SpecModel, format_validation_error, load_yaml_mapping, si_unit
+from .specio import (
+    SpecError,
+    SpecModel,
+    format_validation_error,
+    load_yaml_mapping,
+    si_unit,
+)
 
-__all__ = ["VehicleSpec", "load_vehicle_spec", "parse_vehicle_spec", "build_plant", "build_configs", "ideal_motor_tables"]
+__all__ = ["VehicleSpec", "build_configs", "build_plant", "ideal_motor_tables", "load_vehicle_spec", "parse_vehicle_spec"]
 
 KmPerHour = si_unit(1 / 3.6)
 Percent = si_unit(1e-2)

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["DriveCycle", "CycleStatistics", "load_cycle", "available_cycles", "cycle_statistics"]
+__all__ = ["CycleStatistics", "DriveCycle", "available_cycles", "cycle_statistics", "load_cycle"]
 
 _FILES = {
     "nedc": "nedc.csv",

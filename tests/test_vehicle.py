@@ -1,0 +1,199 @@
+"""The forward vehicle model (vehicle.model) on driving cycles and braking ramps (seed 2.2-2.3)."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vehicle.belt import Belt
+from vehicle.cycles import load_cycle
+from vehicle.engine import ENGINE_1_4_TURBO, EngineMap
+from vehicle.gearbox import GEARBOX_6AMT, next_gear
+from vehicle.model import (
+    CONVENTIONAL,
+    P1F_REGEN,
+    P4_REGEN,
+    SIMPLE_HYBRID,
+    _belt_eta,
+    _engine_fuel,
+    _gear_loss,
+    _next_gear,
+    simulate,
+)
+from vehicle.run import energy_balance, resample, run_cycle
+from vehicle.spec import build_configs, build_plant
+from vehicle.studies.braking import run_braking_study
+
+CYCLES = ["nedc", "wltc_class3b", "wltc_seed_variant", "ftp75", "artemis_urban", "artemis_rural", "artemis_motorway130", "hwfet", "us06"]
+# conventional; P4 regenerating first with the clutch open, and closed; P1f; the Simple Hybrid
+STRATEGY = np.array([CONVENTIONAL, P4_REGEN, P4_REGEN, P1F_REGEN, SIMPLE_HYBRID], float)
+CLUTCH_OPEN = np.array([0, 1, 0, 0, 1], float)
+
+
+@pytest.fixture(scope="module")
+def plant(vehicle_spec):
+    return build_plant(vehicle_spec)
+
+
+@pytest.fixture(scope="module")
+def cycle_runs(plant, vehicle_spec):
+    cfg = build_configs(vehicle_spec, len(STRATEGY), strategy=STRATEGY, clutch_open_braking=CLUTCH_OPEN)
+    return {name: run_cycle(plant, cfg, name, dt=0.1) for name in CYCLES}
+
+
+@pytest.mark.parametrize("name", CYCLES)
+def test_energy_balance_closes_on_every_cycle(cycle_runs, vehicle_spec, name):
+    """Work of engine and machines = kinetic energy change + every loss, within 0.1 % of the
+    traction energy (the issue's bound; the discrete bookkeeping is exact, so the residual is
+    rounding, ~1e-14). The stored terms are checked against the end states: the car starts
+    and ends at rest, so the vehicle's kinetic term is ~0 and the rotating term is the
+    engine's spin energy at the end (start and stop: it starts off)."""
+    run = cycle_runs[name]
+    assert np.all(run.balance_residual < 1e-3)
+    assert np.all(run.balance_residual < 1e-9)  # what the bookkeeping actually gives
+    e = run.energy
+    M = vehicle_spec.chassis.mass
+    v_end = run.final["v"]
+    np.testing.assert_allclose(e["kinetic_vehicle"], 0.5 * M * v_end**2, atol=1e-6 * e["traction"].max())
+    np.testing.assert_allclose(e["kinetic_rotating"], run.final["engine_kinetic"], atol=1e-6 * e["traction"].max())
+    # the motor's DC energy is its shaft work plus its map losses
+    np.testing.assert_allclose(e["p4_electric"], e["p4_mech"] + e["p4_loss"], rtol=1e-9, atol=1e-6)
+    # regeneration recovers something wherever a machine brakes
+    assert np.all(e["p4_neg"][1:3] < 0) and e["p4_neg"][0] == 0
+
+
+@pytest.mark.parametrize("name", CYCLES)
+def test_driver_follows_every_cycle(cycle_runs, name):
+    """RMS speed error below 0.5 km/h and no point off by more than 2 km/h."""
+    run = cycle_runs[name]
+    assert np.all(run.speed_error_rms < 0.5), run.speed_error_rms
+    assert np.all(run.speed_error_max < 2.0), run.speed_error_max
+
+
+def test_road_load_energy_matches_the_reference_trace(cycle_runs, vehicle_spec):
+    """Road-load work from the model against the integral over the reference trace itself
+    (numpy, independent of the kernel): the driver follows within a few hundredths of km/h
+    RMS, so the two agree to 0.3 %."""
+    ch = vehicle_spec.chassis
+    for name in ("wltc_class3b", "ftp75", "artemis_urban"):
+        t, v = resample(load_cycle(name), 0.1)
+        f = np.where(v > 0, ch.road_load_f0 + ch.road_load_f2 * v**2, 0.0)
+        expected = np.trapezoid(f * v, t)
+        np.testing.assert_allclose(cycle_runs[name].energy["road_load"], expected, rtol=3e-3)
+
+
+def test_grade_work_is_the_potential_energy(plant, vehicle_spec):
+    """On a constant 3 % grade the grade term is M g sin(alpha) times the distance."""
+    t, v = resample(load_cycle("wltc_class3b"), 0.1)
+    cfg = build_configs(vehicle_spec, 1, strategy="conventional")
+    res = simulate(plant, cfg, v, grade=np.full_like(v, 0.03), dt=0.1)
+    dist = np.trapezoid(v, t)
+    expected = vehicle_spec.chassis.mass * 9.80665 * np.sin(np.arctan(0.03)) * dist
+    np.testing.assert_allclose(res.energy["grade"], expected, rtol=2e-3)
+    assert abs(energy_balance(res.energy)[0]) < 1e-9 * res.energy["traction"][0]
+
+
+def test_cruise_fuel_matches_the_engine_model(plant, vehicle_spec):
+    """At a constant 100 km/h the engine gives road load plus the gearbox loss, in the gear
+    of the shift rule; its fuel flow is the Willans model's at that point (the kernel reads a
+    53 x 61 table: bilinear interpolation of a function quadratic in speed, so 0.5 %)."""
+    V = 100 / 3.6
+    ch = vehicle_spec.chassis
+    n = 2000
+    cfg = build_configs(vehicle_spec, 1, strategy="conventional", start_stop=0.0)
+    res = simulate(plant, cfg, np.full(n + 1, V), dt=0.1, record=True)
+    gear = int(res.trace["gear"][0, -1])
+    ratio = GEARBOX_6AMT.total_ratio(gear)
+    w = V / ch.rolling_radius * ratio
+    F = ch.road_load_f0 + ch.road_load_f2 * V**2
+    g = GEARBOX_6AMT
+    t_e = (F * ch.rolling_radius / ratio + g.drag_torque_0 + g.drag_per_speed * w) / (g.eta_mesh * g.eta_final)
+    np.testing.assert_allclose(res.trace["engine_torque"][0, -100:], t_e, rtol=1e-6)
+    np.testing.assert_allclose(res.trace["fuel_rate"][0, -100:], ENGINE_1_4_TURBO.fuel_rate(w, t_e), rtol=5e-3)
+    assert gear == 6
+
+
+def test_p4_open_clutch_ramp_has_a_closed_form(vehicle_spec):
+    """An ideal P4 braking a constant-deceleration ramp alone (clutch open): the machine gets
+    eta_r of (M_eff V0^2 / 2 - road-load work), with road-load work f0 V0^2/(2a) + f2 V0^4/(4a)
+    for v = V0 - a t. Time step 0.02 s: the discrete road-load integral is within 0.1 %."""
+    ch, ra = vehicle_spec.chassis, vehicle_spec.rear_axle
+    speeds, decels = np.array([30.0, 60.0, 100.0]), np.array([1.0, 2.1])
+    study = run_braking_study(vehicle_spec, speeds, decels)
+    V0 = speeds[:, None] / 3.6
+    a = decels[None, :]
+    road = ch.road_load_f0 * V0**2 / (2 * a) + ch.road_load_f2 * V0**4 / (4 * a)
+    M_eff = ch.mass + ch.wheel_inertia / ch.rolling_radius**2  # the ideal machine has no inertia
+    expected = ra.efficiency * (0.5 * M_eff * V0**2 - road)
+    np.testing.assert_allclose(study.at_motor("p4_open"), expected, rtol=1e-3)
+
+
+def test_braking_study_shows_the_seed_ordering(vehicle_spec):
+    """Seed 2.3-2.4: the open clutch beats the closed one everywhere; the P1f chain is
+    restricted to small decelerations by the belt; dissipation shares sum to one. With the
+    rear path at 0.95 P1f never beats P4 closed; with a lossier rear path (0.88) it does at
+    low deceleration only (the break-even efficiency is reported by the study)."""
+    speeds, decels = np.array([20.0, 60.0, 100.0]), np.array([0.6, 1.0, 2.1, 2.9])
+    study = run_braking_study(vehicle_spec, speeds, decels)
+    assert np.all(study.at_motor("p4_open") > study.at_motor("p4_closed"))
+    assert not study.followed["p1f"][:, 2:].any() and study.followed["p1f"][:, 0].all()
+    for arch in ("p1f", "p4_closed", "p4_open"):
+        total = sum(study.dissipation_shares(arch).values())
+        np.testing.assert_allclose(total, 1.0, rtol=1e-12)
+        assert np.all(study.recovered_fraction(arch) < 1)
+    ok = study.followed["p1f"]
+    assert np.all(study.at_motor("p1f")[ok] < study.at_motor("p4_closed")[ok])
+    lossy = vehicle_spec.model_copy(update={"rear_axle": vehicle_spec.rear_axle.model_copy(update={"efficiency": 0.88})})
+    s2 = run_braking_study(lossy, speeds, decels)
+    better = (s2.at_motor("p1f") > s2.at_motor("p4_closed")) & s2.followed["p1f"]
+    assert better[:, 0].any() and not better[:, 2:].any()
+    # energy reaching the machine grows with deceleration (less time for road load)
+    assert np.all(np.diff(study.at_motor("p4_open"), axis=1) > 0)
+
+
+def test_rear_regeneration_respects_the_adhesion_limit(vehicle_spec):
+    """Eq 2.14: braking at 8 m/s^2 with the rear machine alone is capped at mu F_zr, which
+    shrinks with the load transfer; the friction brakes (here enabled) take the rest."""
+    ch = vehicle_spec.chassis
+    plant = build_plant(vehicle_spec)
+    dt, a = 0.01, 8.0
+    t = np.arange(0, 4, dt)
+    v = np.maximum(80 / 3.6 - a * t, 0)
+    cfg = build_configs(vehicle_spec, 1, strategy="p4_regen", clutch_open_braking=1.0, ideal_p4=1.0)
+    res = simulate(plant, cfg, v, dt=dt, record=True)
+    tm = res.trace["p4_torque"][0]
+    F_r = -tm * vehicle_spec.rear_axle.ratio / ch.rolling_radius / vehicle_spec.rear_axle.efficiency  # generating path
+    limit = ch.friction * ch.mass * 9.80665 / ch.wheelbase * (ch.cg_to_front - a * ch.cg_height / 9.80665)
+    braking = v[:-1] > 5
+    assert np.all(F_r[braking] <= limit * (1 + 1e-9)) and np.max(F_r[braking]) > 0.99 * limit
+    assert np.all(res.trace["brake_force"][0][braking] > 0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(w=st.floats(0, 700), torque=st.floats(-250, 250), gear=st.integers(1, 6))
+def test_kernel_components_match_the_python_models(plant, w, torque, gear):
+    """The compiled helpers are the documented component models (vehicle.gearbox,
+    vehicle.belt, vehicle.engine), not copies that drift."""
+    assert _gear_loss(plant, w, torque) == pytest.approx(float(GEARBOX_6AMT.loss_torque(gear, w, torque)), rel=1e-12)
+    belt = Belt()
+    if abs(torque) <= belt.max_crank_torque():
+        assert _belt_eta(plant, torque) == pytest.approx(float(belt.efficiency(torque)), rel=1e-12)
+    wheel = w / 15
+    assert _next_gear(plant, gear, wheel) == int(next_gear(GEARBOX_6AMT, gear, wheel))
+    table = EngineMap.from_engine()
+    ws = np.clip(w, table.speed[0], table.speed[-1])
+    if torque > 0:
+        expected = max(float(table.fuel(ws, torque)), ENGINE_1_4_TURBO.idle_fuel_rate)
+        assert _engine_fuel(plant, ws, min(torque, table.torque[-1])) == pytest.approx(expected if torque <= table.torque[-1] else _engine_fuel(plant, ws, table.torque[-1]), rel=1e-9)
+
+
+def test_vehicle_side_imports_nothing_of_the_motor_side():
+    code = (
+        "import sys, vehicle.model, vehicle.spec, vehicle.run, vehicle.studies.braking, vehicle.cli; "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('motor_design', 'thermal')))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "[]"

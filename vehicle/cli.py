@@ -1,0 +1,86 @@
+"""``p4-vehicle``: run the vehicle model and its studies from the command line.
+
+    p4-vehicle braking-study vehicle.yaml -o out/braking     # seed 2.3, Figs 2.3-2.12
+    p4-vehicle run vehicle.yaml --cycle wltc_class3b -o out/run
+
+Bad input gives one line naming the field and exit code 2; outputs are written to temporary
+names and renamed into place.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="p4-vehicle", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    b = sub.add_parser("braking-study", help="regenerative-braking ramps: P1f vs P4 closed vs P4 open clutch (seed 2.3)")
+    b.add_argument("spec", type=Path)
+    b.add_argument("-o", "--out", type=Path, default=Path("out/braking"))
+    b.add_argument("--speeds-kmh", type=float, nargs="+", default=None)
+    b.add_argument("--decelerations", type=float, nargs="+", default=None, help="m/s^2, positive")
+    b.add_argument("--map-limits", action="store_true", help="use the map file's machine instead of the seed's lossless one")
+    b.add_argument("--no-plots", action="store_true")
+    r = sub.add_parser("run", help="drive cycles with the vehicle's strategy and with the conventional car")
+    r.add_argument("spec", type=Path)
+    r.add_argument("--cycle", nargs="+", default=["wltc_class3b"])
+    r.add_argument("--repeat", type=int, default=1)
+    r.add_argument("-o", "--out", type=Path, default=Path("out/run"))
+    r.add_argument("--no-plots", action="store_true")
+    return p
+
+
+def _positive(name, values):
+    from .specio import SpecError
+
+    for v in values or ():
+        if not v > 0:
+            raise SpecError(f"--{name} = {v:g}: must be > 0")
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    from .spec import load_vehicle_spec
+    from .specio import SpecError
+
+    try:
+        spec = load_vehicle_spec(args.spec)
+        if args.command == "braking-study":
+            _positive("speeds-kmh", args.speeds_kmh)
+            _positive("decelerations", args.decelerations)
+            from .studies.braking import (
+                DEFAULT_DECELERATIONS,
+                DEFAULT_SPEEDS_KMH,
+                run_braking_study,
+                write_braking_report,
+            )
+
+            motor = None
+            if args.map_limits:
+                from .spec import motor_tables
+
+                motor = motor_tables(spec)
+            study = run_braking_study(spec, args.speeds_kmh or DEFAULT_SPEEDS_KMH, args.decelerations or DEFAULT_DECELERATIONS,
+                                      ideal_machines=not args.map_limits, motor=motor)  # fmt: skip
+            files = write_braking_report(study, args.out, plots=not args.no_plots)
+        else:
+            from .report import run_and_report
+
+            files = run_and_report(spec, args.cycle, args.out, repeat=args.repeat, plots=not args.no_plots)
+    except SpecError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except (ValueError, KeyError) as e:  # e.g. an unknown cycle name or a bad cycle file
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {len(files)} files to {args.out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

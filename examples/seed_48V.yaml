@@ -1,8 +1,8 @@
 # The seed's P4 machine: a 48 V, 4-pole / 6-slot surface-mounted PMSM for the rear axle of a
 # C-segment SUV (seed chapter 3, Tables 3.4, 3.7, 3.11 and 3.12).
 #
-# The seed keeps its vehicle confidential. The vehicle below is a STAND-IN CALIBRATED TO THE
-# SEED, not measured data: mass, road load and wheel inertia were chosen so that the seed's
+# The seed keeps its vehicle confidential. The vehicle (examples/vehicle_c_suv_p4.yaml) is a
+# STAND-IN CALIBRATED TO THE SEED, not measured data: mass, road load and wheel inertia were chosen so that the seed's
 # method (eqs 3.1-3.13) on the WLTC gives Table 3.4 (about 30 kW at 40 km/h, 80-90 Nm at
 # ratio 12, 30 Nm at 130 km/h, 7.3 km/h/s from 90 Nm). The rolling radius 0.300 m is the
 # one Tables 3.3 and 3.4 imply (4244 rpm at 40 km/h and 13930 rpm at 131.3 km/h, ratio 12).
@@ -10,17 +10,8 @@ name: seed-p4-48V
 description: Seed chapter 3 machine (Tables 3.4, 3.7, 3.11, 3.14) with a calibrated stand-in vehicle.
 
 vehicle:
-  notes: >-
-    Stand-in calibrated to seed Tables 3.2-3.4 (mass within the 1400-1600 kg C-class range
-    of seed chapter 5; f0 and f2 chosen to give 30 Nm at 130 km/h with ratio 12).
-  mass_kg: 1600
-  road_load_f0_N: 250
-  road_load_f1_N_per_mps: 0
-  road_load_f2_N_per_mps2: 0.65
-  rolling_radius_m: 0.300
-  wheel_inertia_kg_m2: 4.0          # four wheels with tyres, 1.0 kg m^2 each (typical 16-17 in)
-  motor_inertia_estimate_kg_m2: 0.005
-  rear_transmission_efficiency: 0.95
+  from: vehicle_c_suv_p4.yaml       # chassis, road load, wheels, rear-path efficiency: one source
+  motor_inertia_estimate_kg_m2: 0.005  # rotor inertia assumed for the requirements, before the motor exists
 
 duty:
   cycle: wltc_seed_variant          # the WLTC whose statistics match seed Table 3.1

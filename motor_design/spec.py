@@ -536,11 +536,35 @@ def parse_spec(text: str, where: str = "spec") -> Spec | MachineSpec:
     """Validate YAML text into a :class:`Spec` (or a :class:`MachineSpec` when it has a
     ``machine`` section); raise :class:`SpecError` on bad input."""
     data = load_yaml_mapping(text, where)
+    if isinstance(data.get("vehicle"), dict) and "from" in data["vehicle"]:
+        data["vehicle"] = _vehicle_from_file(data["vehicle"], Path(where).parent)
     model = MachineSpec if "machine" in data else Spec
     try:
         return model.model_validate(data)
     except ValidationError as e:
         raise SpecError(format_validation_error(e, model)) from None
+
+
+_FROM_CHASSIS = ("notes", "mass_kg", "road_load_f0_N", "road_load_f1_N_per_mps", "road_load_f2_N_per_mps2",
+                 "rolling_radius_m", "wheel_inertia_kg_m2")  # fmt: skip
+
+
+def _vehicle_from_file(section: dict, base: Path) -> dict:
+    """``vehicle: {from: file.yaml, ...}``: the chassis and rear-path efficiency of a vehicle
+    spec (``vehicle.spec``), so motor design and vehicle studies share one description of
+    the car; keys given beside ``from`` override the file's."""
+    path = Path(str(section["from"]))
+    path = path if path.is_absolute() else base / path
+    try:
+        doc = load_yaml_mapping(path.read_text(), str(path))
+    except OSError as e:
+        raise SpecError(f"vehicle.from = {str(section['from'])!r}: cannot read ({e.strerror})") from None
+    chassis, rear = doc.get("chassis") or {}, doc.get("rear_axle") or {}
+    out = {k: chassis[k] for k in _FROM_CHASSIS if k in chassis}
+    if "efficiency" in rear:
+        out["rear_transmission_efficiency"] = rear["efficiency"]
+    out.update({k: v for k, v in section.items() if k != "from"})
+    return out
 
 
 def load_spec(path: str | Path) -> tuple[Spec, str]:

@@ -197,3 +197,44 @@ def test_vehicle_side_imports_nothing_of_the_motor_side():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == "[]"
+
+
+def test_one_source_for_the_stand_in_vehicle(seed_spec):
+    """The motor design spec reads its vehicle from the vehicle spec (``vehicle: {from: ...}``),
+    and the Python defaults of vehicle.longitudinal are that same car."""
+    from pathlib import Path
+
+    from vehicle.longitudinal import CHASSIS_C_SUV
+    from vehicle.spec import load_vehicle_spec
+
+    v = load_vehicle_spec(Path(__file__).parents[1] / "examples" / "vehicle_c_suv_p4.yaml")
+    ch = v.chassis
+    assert (seed_spec.vehicle.mass, seed_spec.vehicle.road_load_f0, seed_spec.vehicle.road_load_f2) == (ch.mass, ch.road_load_f0, ch.road_load_f2)
+    assert seed_spec.vehicle.rear_transmission_efficiency == v.rear_axle.efficiency
+    for name in ("mass", "f0", "f2", "wheelbase", "cg_to_front", "cg_height", "friction", "rolling_radius", "brake_split_rear"):
+        key = {"f0": "road_load_f0", "f2": "road_load_f2"}.get(name, name)
+        assert getattr(CHASSIS_C_SUV, name) == getattr(ch, key), name
+
+
+@pytest.mark.parametrize(
+    ("patch", "message"),
+    [
+        (("chassis:", "chassis:\n  mass_kgg: 3"), "chassis.mass_kgg: unknown key (did you mean mass_kg?)"),
+        (("mass_kg: 1600", "mass_kg: -5"), "chassis.mass_kg = -5"),
+        (("strategy: simple_hybrid", "strategy: blended"), "ems.strategy"),
+        (("n_parallel: 2", "n_parallel: 0"), "battery.n_parallel = 0"),
+        (("motor_map: ../out/seed_48V/maps.h5", "motor_map: nowhere.h5"), "rear_axle.motor_map"),
+    ],
+)
+def test_bad_vehicle_spec_gives_one_line_and_exit_2(tmp_path, patch, message):
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "examples" / "vehicle_c_suv_p4.yaml").read_text().replace(*patch)
+    spec = tmp_path / "v.yaml"
+    spec.write_text(text)
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "vehicle.cli", "run", str(spec), "-o", str(out), "--no-plots"], capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], lines
+    assert not out.exists() or not any(out.iterdir())

@@ -1,7 +1,7 @@
 # The seed's P4 machine: a 48 V, 4-pole / 6-slot surface-mounted PMSM for the rear axle of a
 # C-segment SUV (seed chapter 3, Tables 3.4, 3.7, 3.11 and 3.12).
 #
-# The seed keeps its vehicle confidential. The vehicle (examples/vehicle_c_suv_p4.yaml) is a
+# The seed keeps its vehicle confidential. The vehicle (examples/vehicle/c_suv_p4.yaml) is a
 # STAND-IN CALIBRATED TO THE SEED, not measured data: mass, road load and wheel inertia were chosen so that the seed's
 # method (eqs 3.1-3.13) on the WLTC gives Table 3.4 (about 30 kW at 40 km/h, 80-90 Nm at
 # ratio 12, 30 Nm at 130 km/h, 7.3 km/h/s from 90 Nm). The rolling radius 0.300 m is the
@@ -10,7 +10,7 @@ name: seed-p4-48V
 description: Seed chapter 3 machine (Tables 3.4, 3.7, 3.11, 3.14) with a calibrated stand-in vehicle.
 
 vehicle:
-  from: vehicle_c_suv_p4.yaml       # chassis, road load, wheels, rear-path efficiency: one source
+  from: vehicle/c_suv_p4.yaml       # chassis, road load, wheels, rear-path efficiency: one source
   motor_inertia_estimate_kg_m2: 0.005  # rotor inertia assumed for the requirements, before the motor exists
 
 duty:

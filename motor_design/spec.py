@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
+import yaml
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -568,13 +569,29 @@ def _vehicle_from_file(section: dict, base: Path) -> dict:
 
 
 def load_spec(path: str | Path) -> tuple[Spec, str]:
-    """Read and validate a spec file; returns the spec and its text."""
+    """Read and validate a spec file; returns the spec and its text. A ``vehicle: {from:
+    ...}`` section comes back inlined in the text, so the text alone (stored in the map
+    file) reproduces the design."""
     path = Path(path)
     try:
         text = path.read_text()
     except OSError as e:
         raise SpecError(f"{path}: cannot read the spec ({e.strerror})") from None
-    return parse_spec(text, str(path)), text
+    spec = parse_spec(text, str(path))
+    return spec, _inline_vehicle(text, path)
+
+
+def _inline_vehicle(text: str, path: Path) -> str:
+    data = load_yaml_mapping(text, str(path))
+    section = data.get("vehicle")
+    if not (isinstance(section, dict) and "from" in section):
+        return text
+    block = yaml.safe_dump({"vehicle": _vehicle_from_file(section, path.parent)}, sort_keys=False, width=100)
+    lines = text.splitlines(keepends=True)
+    start = next(i for i, line in enumerate(lines) if line.startswith("vehicle:"))
+    end = next((i for i in range(start + 1, len(lines)) if lines[i][:1] not in (" ", "\t", "\n", "#", "")), len(lines))
+    note = f"# vehicle: inlined from {section['from']} (relative to {path.parent})\n"
+    return "".join(lines[:start]) + note + block + "\n" + "".join(lines[end:])
 
 
 def spec_to_dict(spec: Spec) -> dict[str, Any]:

@@ -17,7 +17,8 @@ def seed_spec():
 
 @pytest.fixture(scope="session")
 def seed_spec_text():
-    return (EXAMPLES / "seed_48V.yaml").read_text()
+    """The spec's text as stored in the map file (its vehicle section inlined)."""
+    return load_spec(EXAMPLES / "seed_48V.yaml")[1]
 
 
 @pytest.fixture(scope="session")
@@ -38,5 +39,5 @@ def vehicle_spec(seed_map_path):
     """The shipped vehicle with the seed machine's map file."""
     from vehicle.spec import load_vehicle_spec
 
-    spec = load_vehicle_spec(EXAMPLES / "vehicle_c_suv_p4.yaml")
+    spec = load_vehicle_spec(EXAMPLES / "vehicle" / "c_suv_p4.yaml")
     return spec.model_copy(update={"rear_axle": spec.rear_axle.model_copy(update={"motor_map": str(seed_map_path)})})

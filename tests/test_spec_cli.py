@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from motor_design.cli import main
-from motor_design.spec import Spec, SpecError, parse_spec, spec_to_dict
+from motor_design.spec import Spec, SpecError, load_spec, parse_spec, spec_to_dict
 
 from .conftest import EXAMPLES, ROOT
 
@@ -105,7 +105,8 @@ def test_schema_validates_the_examples(capsys):
     assert main(["--schema"]) == 0
     schema = json.loads(capsys.readouterr().out)
     for path in EXAMPLES.glob("*.yaml"):
-        jsonschema.validate(yaml.safe_load(path.read_text()), schema)
+        # the schema describes the resolved spec: a `vehicle: {from: ...}` section is inlined by the loader
+        jsonschema.validate(yaml.safe_load(load_spec(path)[1]), schema)
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate({"name": "x", "bogus": 1}, schema)
 

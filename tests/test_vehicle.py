@@ -207,7 +207,7 @@ def test_one_source_for_the_stand_in_vehicle(seed_spec):
     from vehicle.longitudinal import CHASSIS_C_SUV
     from vehicle.spec import load_vehicle_spec
 
-    v = load_vehicle_spec(Path(__file__).parents[1] / "examples" / "vehicle_c_suv_p4.yaml")
+    v = load_vehicle_spec(Path(__file__).parents[1] / "examples" / "vehicle" / "c_suv_p4.yaml")
     ch = v.chassis
     assert (seed_spec.vehicle.mass, seed_spec.vehicle.road_load_f0, seed_spec.vehicle.road_load_f2) == (ch.mass, ch.road_load_f0, ch.road_load_f2)
     assert seed_spec.vehicle.rear_transmission_efficiency == v.rear_axle.efficiency
@@ -223,13 +223,13 @@ def test_one_source_for_the_stand_in_vehicle(seed_spec):
         (("mass_kg: 1600", "mass_kg: -5"), "chassis.mass_kg = -5"),
         (("strategy: simple_hybrid", "strategy: blended"), "ems.strategy"),
         (("n_parallel: 2", "n_parallel: 0"), "battery.n_parallel = 0"),
-        (("motor_map: ../out/seed_48V/maps.h5", "motor_map: nowhere.h5"), "rear_axle.motor_map"),
+        (("motor_map: ../../out/seed_48V/maps.h5", "motor_map: nowhere.h5"), "rear_axle.motor_map"),
     ],
 )
 def test_bad_vehicle_spec_gives_one_line_and_exit_2(tmp_path, patch, message):
     from pathlib import Path
 
-    text = (Path(__file__).parents[1] / "examples" / "vehicle_c_suv_p4.yaml").read_text().replace(*patch)
+    text = (Path(__file__).parents[1] / "examples" / "vehicle" / "c_suv_p4.yaml").read_text().replace(*patch)
     spec = tmp_path / "v.yaml"
     spec.write_text(text)
     out = tmp_path / "out"

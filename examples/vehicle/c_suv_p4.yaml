@@ -28,7 +28,7 @@ chassis:
 rear_axle:
   ratio: 12                         # seed Table 3.4
   efficiency: 0.95                  # reduction + differential (assumed, seed 3.2 uses eta_t)
-  motor_map: ../out/seed_48V/maps.h5  # written by: design-motor examples/seed_48V.yaml -o out/seed_48V
+  motor_map: ../../out/seed_48V/maps.h5  # written by: design-motor examples/seed_48V.yaml -o out/seed_48V
 
 p1f:
   max_torque_Nm: 60

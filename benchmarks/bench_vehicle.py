@@ -45,7 +45,7 @@ def fastsim_times(cycle):
         return {}
     base = fs.Cycle.from_resource("udds.csv").to_dict()
     t = cycle.time - cycle.time[0]
-    v = cycle.speed / 3.6
+    v = cycle.speed  # m/s
     n = len(t)
     d = {k: ([base[k][0]] * n if isinstance(base[k], list) and len(base[k]) == len(base["time_seconds"]) else base[k]) for k in base}
     d.update(time_seconds=t.tolist(), speed_meters_per_second=v.tolist(), name="wltc_class3b",

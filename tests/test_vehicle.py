@@ -66,11 +66,21 @@ def test_energy_balance_closes_on_every_cycle(cycle_runs, vehicle_spec, name):
 
 
 @pytest.mark.parametrize("name", CYCLES)
-def test_driver_follows_every_cycle(cycle_runs, name):
-    """RMS speed error below 0.5 km/h and no point off by more than 2 km/h."""
-    run = cycle_runs[name]
+def test_driver_follows_every_cycle(plant, vehicle_spec, name):
+    """RMS speed error below 0.5 km/h and no point off by more than 2 km/h where the
+    powertrain can follow: samples within 2 s after the powertrain could not give the demand
+    (full load; the seed's 0.2 s torque gap of every shift) are left out of the maximum (the
+    driver's error decays with 1/k_p = 1 s), and they must be under 10 % of the cycle; US06,
+    whose 3.8 m/s^2 exceed this 100 kW car, under 25 %."""
+    cfg = build_configs(vehicle_spec, len(STRATEGY), strategy=STRATEGY, clutch_open_braking=CLUTCH_OPEN)
+    run = run_cycle(plant, cfg, name, dt=0.1, record=True)
     assert np.all(run.speed_error_rms < 0.5), run.speed_error_rms
-    assert np.all(run.speed_error_max < 2.0), run.speed_error_max
+    err = np.abs(run.trace["v_ref"] - run.trace["v"]) * 3.6
+    sat = run.trace["saturated"] > 0
+    window = int(2.0 / run.dt)
+    recent = np.array([np.convolve(s, np.ones(window), mode="full")[: s.size] > 0 for s in sat])
+    assert np.all(recent.mean(axis=1) < (0.25 if name == "us06" else 0.10)), recent.mean(axis=1)
+    assert np.all(np.where(recent, 0.0, err).max(axis=1) < 2.0), np.where(recent, 0.0, err).max(axis=1)
 
 
 def test_road_load_energy_matches_the_reference_trace(cycle_runs, vehicle_spec):

@@ -97,6 +97,10 @@ ENERGY_TERMS = (
     "battery_chemical",  # int V_oc I (what the cells give)
     "battery_loss",  # int R I^2
     "battery_charge_Ah",  # int I dt / 3600 (coulomb count, positive discharging)
+    "battery_discharge_Ah_out",  # int max(I, 0) dt / 3600
+    "battery_charge_Ah_in",  # int max(-I, 0) dt / 3600
+    "battery_out",  # int max(V I, 0) dt: energy given at the terminals (consumed)
+    "battery_in",  # int max(-V I, 0) dt: energy taken at the terminals (recovered)
     # the energies of seed eqs 2.18-2.34, each integrated only where its torque/force < 0
     "traction",  # int max(F_x, 0) V: positive tyre work (the balance's reference)
     "wheels_front_neg",  # eq 2.19 / 2.34
@@ -118,7 +122,7 @@ _E = NamedTuple("EnergyIndex", [(name, int) for name in ENERGY_TERMS])(*range(le
 TRACE_FIELDS = (
     "t", "v_ref", "v", "gear", "clutch", "engine_speed", "engine_torque", "fuel_rate", "p4_speed",
     "p4_torque", "p1f_torque", "brake_force", "soc", "battery_current", "battery_voltage", "winding_rise",
-    "magnet_rise", "battery_temperature", "mode", "p4_torque_limit_max", "p4_torque_limit_min",
+    "magnet_rise", "battery_temperature", "mode", "p4_torque_limit_max", "p4_torque_limit_min", "saturated",
 )  # fmt: skip
 _T = NamedTuple("TraceIndex", [(name, int) for name in TRACE_FIELDS])(*range(len(TRACE_FIELDS)))
 
@@ -377,7 +381,7 @@ def _next_gear(p, gear, w_wheel):
 
 # ---------------------------------------------------------------- one configuration
 @_jit
-def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
+def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_step, snap):
     n_steps = ref.shape[1] - 1
     record = trace.shape[1] > 0
     M = c.mass[j]
@@ -407,6 +411,10 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
     shift_left = 0.0
     integ = 0.0
     soc = c.soc0[j]
+    soc_min = soc
+    snap_soc = soc
+    since_shift = 1.0
+    F_trac_prev = 0.0  # drive force the engine was asked for in the last step (shift logic)
     rise_w = c.motor_rise0[j]
     rise_m = 0.0
     t_batt = c.battery_temperature0[j]
@@ -417,16 +425,37 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
     k_rec = 0
 
     for k in range(n_steps):
+        if k == snap_step:  # energies so far (e.g. after two of three chained cycles)
+            for q in range(energy.shape[1]):
+                snap[j, q] = energy[j, q]
+            snap[j, _E.fuel_energy] = energy[j, _E.fuel_mass] * p.fuel_lhv
+            snap_soc = soc
         v_ref0 = ref[j, k]
         v_ref1 = ref[j, k + 1]
         alpha = math.atan(grade[j, k])
         # ---- gear: shift rule on the speed at the start of the step
         w_wheel = v / R
-        if shift_left <= 0.0:
+        since_shift += dt
+        if shift_left <= 0.0 and (since_shift >= 1.0 or v <= 0):  # at most one shift a second (no hunting)
             g_new = _next_gear(p, gear, w_wheel) if v > 0 else 1
+            # power-on refinements of the seed's rule, as an automated gearbox has them: no
+            # up-shift into a gear that cannot give the torque the driver asked for in the
+            # last step, and a kick-down when the current gear cannot
+            if g_new > gear and F_trac_prev > 0:
+                w_up = w_wheel * p.g_ratios[g_new - 1] * p.g_final
+                t_up = F_trac_prev * R / (p.g_ratios[g_new - 1] * p.g_final) / p.g_eta
+                if t_up > 0.85 * _interp1(p.e_w0, p.e_dw, p.e_tmax, w_up):  # hysteresis against the kick-down below
+                    g_new = gear
+            elif g_new == gear and gear > 1 and F_trac_prev > 0:
+                r_now = p.g_ratios[gear - 1] * p.g_final
+                w_dn = w_wheel * p.g_ratios[gear - 2] * p.g_final
+                t_now = F_trac_prev * R / r_now / p.g_eta
+                if t_now > 0.98 * _interp1(p.e_w0, p.e_dw, p.e_tmax, w_wheel * r_now) and w_dn < 0.85 * p.e_speed_max:
+                    g_new = gear - 1
             if g_new != gear:
                 gear = g_new
                 shift_left = p.g_shift_time
+                since_shift = 0.0
         interrupt = min(shift_left, dt) / dt  # share of the step with the torque interrupted
         shift_left = max(shift_left - dt, 0.0)
         ratio = p.g_ratios[gear - 1] * p.g_final
@@ -596,6 +625,8 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
             if c.friction_brakes[j] > 0.5 and F_rest < 0:
                 F_brake = min(-F_rest, F_adh_f + F_adh_r)
 
+        F_trac_prev = F_need if (not braking and not electric and clutch != OPEN) else 0.0
+
         # ---- plant: acceleration from the chosen torques
         if clutch == LOCKED:
             F_front_drive = _front_force(p, ratio, R, w_in, t_e + t_crank)
@@ -723,8 +754,16 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
             energy[j, _E.battery_chemical] += voc * i_b * dt
             energy[j, _E.battery_loss] += r_pack * i_b * i_b * dt
             energy[j, _E.battery_charge_Ah] += i_b * dt / 3600.0
-            eta_c = 1.0 if i_b >= 0 else p.c_eta_charge
-            soc -= eta_c * i_b * dt / cap_As
+            # seed eq 4.2: discharging takes i / eta_c from the charge, charging stores eta_c i
+            if i_b >= 0:
+                soc -= i_b * dt / (p.c_eta_charge * cap_As)
+                energy[j, _E.battery_discharge_Ah_out] += i_b * dt / 3600.0
+                energy[j, _E.battery_out] += v_b * i_b * dt
+            else:
+                soc -= p.c_eta_charge * i_b * dt / cap_As
+                energy[j, _E.battery_charge_Ah_in] -= i_b * dt / 3600.0
+                energy[j, _E.battery_in] -= v_b * i_b * dt
+            soc_min = min(soc_min, soc)
             heat = r_pack * i_b * i_b
             rise_b = p.c_K * heat / (p.c_series * n_par)  # per-cell gain: every cell carries its share
             t_batt = c.battery_temperature0[j] + rise_b + (t_batt - c.battery_temperature0[j] - rise_b) * math.exp(-dt / p.c_tau)
@@ -764,6 +803,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
             row[_T.mode] = MODE_ELECTRIC if electric else (MODE_BRAKE if braking else (MODE_ENGINE if clutch != OPEN else MODE_STOP))
             row[_T.p4_torque_limit_max] = tmax_p4
             row[_T.p4_torque_limit_min] = tmin_p4
+            row[_T.saturated] = 1.0 if sat else 0.0
             k_rec += 1
         w_e_prev = w_e_end
         v = v1
@@ -778,16 +818,18 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every):
     final[j, 4] = t_batt
     final[j, 5] = 0.5 * J_e * w_e_prev * w_e_prev
     final[j, 6] = gear
+    final[j, 7] = soc_min
+    final[j, 8] = snap_soc
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _run_batch(ref, grade, dt, p, c, energy, trace, final, sample_every):
+def _run_batch(ref, grade, dt, p, c, energy, trace, final, sample_every, snap_step, snap):
     for j in nb.prange(ref.shape[0]):
-        _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every)
+        _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_step, snap)
 
 
 # ---------------------------------------------------------------- Python entry point
-FINAL_FIELDS = ("v", "soc", "winding_rise", "magnet_rise", "battery_temperature", "engine_kinetic", "gear")
+FINAL_FIELDS = ("v", "soc", "winding_rise", "magnet_rise", "battery_temperature", "engine_kinetic", "gear", "soc_min", "soc_at_snapshot")
 
 
 class BatchResult(NamedTuple):
@@ -799,13 +841,17 @@ class BatchResult(NamedTuple):
     trace: dict
     dt: float
     duration: float
+    snapshot: dict  # energies at step ``snapshot_step`` (empty without one)
 
 
-def simulate(plant: Plant, configs: Configs, reference, grade=None, dt: float = 0.1, record: bool = False, sample_every: int = 1) -> BatchResult:
+def simulate(plant: Plant, configs: Configs, reference, grade=None, dt: float = 0.1, record: bool = False, sample_every: int = 1,
+             snapshot_step: int = -1) -> BatchResult:  # fmt: skip
     """Run every configuration on its reference speed trace.
 
     ``reference`` [m/s] is sampled at ``dt`` and is either 1-D (one cycle for the whole
     batch) or (n_config, n_steps + 1); ``grade`` (tan of the slope) likewise or None.
+    ``snapshot_step`` >= 0 also returns the energies accumulated before that step (seed 4.4.2:
+    the last of three chained cycles is the end minus the snapshot after two).
     """
     n = len(configs.mass)
     ref = np.asarray(reference, dtype=float)
@@ -821,11 +867,14 @@ def simulate(plant: Plant, configs: Configs, reference, grade=None, dt: float = 
     n_samples = (ref.shape[1] - 2) // sample_every + 1 if record else 0
     trace = np.full((n, n_samples, len(TRACE_FIELDS)), np.nan)
     final = np.zeros((n, len(FINAL_FIELDS)))
-    _run_batch(np.ascontiguousarray(ref), np.ascontiguousarray(gr), float(dt), plant, cfg, energy, trace, final, int(sample_every))
+    snap = np.zeros_like(energy)
+    _run_batch(np.ascontiguousarray(ref), np.ascontiguousarray(gr), float(dt), plant, cfg, energy, trace, final, int(sample_every),
+               int(snapshot_step), snap)  # fmt: skip
     return BatchResult(
         energy={name: energy[:, i] for i, name in enumerate(ENERGY_TERMS)},
         final={name: final[:, i] for i, name in enumerate(FINAL_FIELDS)},
         trace={name: trace[:, :, i] for i, name in enumerate(TRACE_FIELDS)} if record else {},
         dt=float(dt),
         duration=float((ref.shape[1] - 1) * dt),
+        snapshot={name: snap[:, i] for i, name in enumerate(ENERGY_TERMS)} if snapshot_step >= 0 else {},
     )

@@ -106,7 +106,7 @@ class EmsSpec(SpecModel):
     motor_temperature: tuple[float, float] = Field((110.0, 130.0), alias="motor_temperature_full_zero_C")
     battery_temperature: tuple[float, float] = Field((50.0, 60.0), alias="battery_temperature_full_zero_C")
     engine_min_on: float = Field(2.0, alias="engine_min_on_s", ge=0)
-    aux_power: float = Field(300.0, alias="aux_power_W", ge=0)
+    aux_power: float = Field(0.0, alias="aux_power_W", ge=0, description="Electrified accessories on the 48 V bus.")
 
 
 class VehicleSpec(SpecModel):

@@ -49,7 +49,7 @@ ems:
   max_electric_speed_kmh: 30        # V_max,PE (seed: 20-40 km/h)
   start_stop: true
   clutch_open_braking: true
-  aux_power_W: 300                  # 48 V auxiliaries (assumed)
+  aux_power_W: 0                    # no electrified accessories: the 12 V network keeps its alternator on the FEAD (seed 4.2.3)
 
 coolant_temperature_C: 50           # seed Table 3.11
 time_step_s: 0.1

@@ -1,0 +1,272 @@
+"""Battery sizing of the P4 mild hybrid: the four methods of seed section 4.4.
+
+1. **Maximum recoverable energy** of each cycle (eqs 4.14-4.20, Fig 4.5): point-mass energy
+   balance split into acceleration (+) and deceleration (-) phases; E_reg,pot = E_kin+ -
+   E_res-, and the capacity Q = E_reg,pot / (3.6 V_DC) [Ah, kJ] that would store it all.
+2. **Capacity sweep with every e-powertrain limit** (Figs 4.6-4.8): Simple Hybrid without a
+   speed limit on electric traction (electric until a limit acts), three chained cycles,
+   results of the last minus the previous one: recovered and consumed energy at the battery
+   terminals, the exploited capacity Q_act, fuel against the conventional car.
+3. **V_max,PE x capacity x SoC0** (Figs 4.10-4.12): the same with electric traction only
+   below V_max,PE; a run whose SoC falls to the start of the traction derating (30 %) is
+   dropped, as the seed drops runs that reach the minimum SoC (V_max,PE is then no longer
+   guaranteed).
+4. **Equilibrium points** p* = (Q*, SoC0*, V*) where recovered = consumed energy (Delta E =
+   0), found by linear interpolation in V_max,PE between the sweep's speeds (Figs
+   4.13-4.15), and the cycle x speed matrix of Delta SoC (eq 4.23).
+
+Everything runs through :func:`vehicle.sweep.run_sweep` (local cores or a Dask cluster).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..battery import CELL_4AH4_NMC
+from ..cycles import load_cycle
+from ..engine import GASOLINE_DENSITY
+from ..model import CONVENTIONAL, SIMPLE_HYBRID
+from ..run import resample
+from ..spec import VehicleSpec, build_configs, build_plant
+from ..sweep import concat_configs, run_sweep
+
+__all__ = [
+    "SIZING_CYCLES", "recoverable_energy", "capacity_sweep", "speed_sweep", "equilibrium_points", "delta_soc_matrix",
+    "SpeedSweep", "CapacitySweep", "save_sweep", "nominal_voltage", "soc_corrected_fuel",
+]  # fmt: skip
+
+SIZING_CYCLES = ("nedc", "ftp75", "wltc_class3b", "artemis")  # seed 4.4, in rising severity
+STRINGS = np.arange(1, 11)  # 4.4 ... 44 Ah (seed: 4.4 Ah steps)
+SOC0 = (0.4, 0.5, 0.6, 0.7)  # seed 4.4.3
+SPEEDS_KMH = tuple(range(20, 41))  # seed: 20-40 km/h
+SOC_DROP = 0.30  # a run whose SoC reaches the start of the traction derating is dropped (see module doc)
+
+
+def nominal_voltage(cell=CELL_4AH4_NMC) -> float:
+    """Pack voltage at 50 % SoC, the V_DC of eq 4.20."""
+    return float(np.interp(0.5, cell.soc, cell.voc) * cell.n_series)
+
+
+# ------------------------------------------------------------------ method 1
+def recoverable_energy(spec: VehicleSpec, cycle: str, dt: float = 0.1) -> dict:
+    """Seed eqs 4.14-4.20 on the cycle's trace (point mass, no powertrain losses) [J, Ah].
+
+    Besides the seed's E_reg,pot = E_kin+ - E_res- (which counts the coasting parts of the
+    decelerations, where resistance alone decelerates more than the trace, as negative), the
+    braking energy at the tyres, int max(-(M a + F_res) V, 0), is given as ``braking``."""
+    ch = spec.chassis
+    t, v = resample(load_cycle(cycle), dt)
+    a = np.gradient(v, t)
+    M = ch.mass
+    f_res = np.where(v > 0, ch.road_load_f0 + ch.road_load_f1 * v + ch.road_load_f2 * v**2, 0.0)
+    p_kin, p_res = M * a * v, f_res * v
+    acc, dec = a > 0, a < 0
+    e = {
+        "kin_plus": np.trapezoid(np.where(acc, p_kin, 0), t), "res_plus": np.trapezoid(np.where(acc, p_res, 0), t),
+        "res_minus": np.trapezoid(np.where(dec, p_res, 0), t), "kin_minus": np.trapezoid(np.where(dec, p_kin, 0), t),
+        "braking": np.trapezoid(np.maximum(-(p_kin + p_res), 0.0), t),
+    }  # fmt: skip
+    e["pwt_plus"] = e["kin_plus"] + e["res_plus"]  # eq 4.16
+    e["reg_pot"] = e["kin_plus"] - e["res_minus"]  # eq 4.17
+    e["kin_share"] = e["kin_plus"] / e["pwt_plus"]  # eq 4.18
+    e["res_share"] = e["res_plus"] / e["pwt_plus"]
+    e["reg_share"] = e["reg_pot"] / e["kin_plus"]  # eq 4.19
+    V = nominal_voltage()
+    e["capacity_Ah"] = e["reg_pot"] / 1e3 / (3.6 * V)  # eq 4.20 (energy in kJ)
+    e["capacity_braking_Ah"] = e["braking"] / 1e3 / (3.6 * V)
+    return e
+
+
+# ------------------------------------------------------------------ runs of chained cycles
+def _chained(plant, cfg, cycle, dt, scheduler, progress, label):
+    """Three chained cycles; returns (last-cycle energies, final states, distance of one cycle)."""
+    cyc = load_cycle(cycle)
+    t, v = resample(cyc, dt, repeat=3)
+    snap = round(2 * (cyc.time[-1] - cyc.time[0]) / dt)
+    res = run_sweep(plant, cfg, v, dt=dt, snapshot_step=snap, scheduler=scheduler, progress=progress, label=label)
+    last = {k: res["energy"][k] - res["snapshot"][k] for k in res["energy"] if k not in ("driver_max_error",)}
+    distance = float(np.trapezoid(v, t)) / 3
+    return last, res["final"], distance
+
+
+def soc_corrected_fuel(last: dict, distance: float) -> np.ndarray:
+    """Fuel [l/100 km] of a run corrected for its battery's net energy (stated method, in the
+    spirit of ISO 23274 / SAE J1711's linear correction): the net chemical energy drawn from
+    the cells, int V_oc I, is charged at the engine's own average brake efficiency on that
+    run (engine work / fuel energy), i.e. it costs the fuel the engine would have burnt to
+    give it back. A negative net draw (the battery ended fuller) is credited the same way."""
+    fuel_e = np.maximum(last["fuel_energy"], 1.0)
+    eta = np.clip(last["engine_traction_work"] / fuel_e, 0.15, 0.45)  # bounded: a near-idle run has no meaningful average
+    corrected_kg = last["fuel_mass"] + last["battery_chemical"] / (eta * fuel_e / np.maximum(last["fuel_mass"], 1e-12))
+    return corrected_kg / GASOLINE_DENSITY / (distance / 1e5)
+
+
+@dataclass
+class CapacitySweep:
+    """Method 2: arrays of shape (n_cycles, n_capacities)."""
+
+    cycles: tuple
+    capacity_Ah: np.ndarray
+    recovered: np.ndarray  # J, into the battery over the last cycle
+    consumed: np.ndarray  # J, out of the battery
+    fuel: np.ndarray  # l/100 km, last cycle, as run
+    fuel_corrected: np.ndarray  # l/100 km, corrected for the last cycle's battery energy
+    fuel_conventional: np.ndarray  # l/100 km, (n_cycles,)
+    delta_soc: np.ndarray  # SoC end of cycle 3 - end of cycle 2
+    max_recoverable: np.ndarray  # J, method 1 (n_cycles,)
+
+    @property
+    def q_act_Ah(self) -> np.ndarray:
+        """Recovered energy as an exploited capacity (Fig 4.7)."""
+        return self.recovered / 1e3 / (3.6 * nominal_voltage())
+
+    @property
+    def reduction(self) -> np.ndarray:
+        """Fuel reduction against the conventional car [%] (Fig 4.8), SoC-corrected."""
+        return 100 * (1 - self.fuel_corrected / self.fuel_conventional[:, None])
+
+    def saturation_capacity(self, fraction: float = 0.95) -> np.ndarray:
+        """Smallest capacity recovering ``fraction`` of the largest recovered energy."""
+        out = []
+        for r in self.recovered:
+            out.append(self.capacity_Ah[np.argmax(r >= fraction * r.max())])
+        return np.array(out)
+
+
+def _hybrid(spec, n, **kw):
+    base = {"strategy": SIMPLE_HYBRID, "start_stop": 1.0, "clutch_open_braking": 1.0}
+    base.update(kw)
+    return build_configs(spec, n, **base)
+
+
+def capacity_sweep(spec: VehicleSpec, plant=None, cycles=SIZING_CYCLES, strings=STRINGS, soc0: float = 0.5,
+                   dt: float = 0.1, scheduler=None, progress: bool = True) -> CapacitySweep:  # fmt: skip
+    """Method 2 (seed 4.4.2): electric traction until a limit acts (no speed limit)."""
+    plant = plant or build_plant(spec)
+    strings = np.asarray(strings, float)
+    n = len(strings)
+    cfg = concat_configs(_hybrid(spec, n, n_parallel=strings, soc0=soc0, max_electric_speed=1e3),
+                         build_configs(spec, 1, strategy=CONVENTIONAL, start_stop=0.0))  # fmt: skip
+    out = {k: [] for k in ("recovered", "consumed", "fuel", "fuel_corrected", "fuel_conventional", "delta_soc", "max_rec")}
+    for name in cycles:
+        last, final, dist = _chained(plant, cfg, name, dt, scheduler, progress, f"capacity sweep {name}")
+        fuel = last["fuel_mass"] / GASOLINE_DENSITY / (dist / 1e5)
+        out["recovered"].append(last["battery_in"][:n])
+        out["consumed"].append(last["battery_out"][:n])
+        out["fuel"].append(fuel[:n])
+        out["fuel_corrected"].append(soc_corrected_fuel({k: v[:n] for k, v in last.items()}, dist))
+        out["fuel_conventional"].append(fuel[n])
+        out["delta_soc"].append(final["soc"][:n] - final["soc_at_snapshot"][:n])
+        out["max_rec"].append(recoverable_energy(spec, name, dt)["reg_pot"])
+    return CapacitySweep(tuple(cycles), strings * CELL_4AH4_NMC.capacity_Ah, *(np.array(out[k]) for k in (
+        "recovered", "consumed", "fuel", "fuel_corrected", "fuel_conventional", "delta_soc", "max_rec")))  # fmt: skip
+
+
+@dataclass
+class SpeedSweep:
+    """Method 3: arrays of shape (n_cycles, n_capacities, n_soc0, n_speeds)."""
+
+    cycles: tuple
+    capacity_Ah: np.ndarray
+    soc0: np.ndarray
+    speeds_kmh: np.ndarray
+    recovered: np.ndarray
+    consumed: np.ndarray
+    delta_soc: np.ndarray
+    soc_min: np.ndarray
+    fuel_corrected: np.ndarray
+    inputs: dict = field(default_factory=dict)
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Runs kept: the SoC never reached the start of the traction derating."""
+        return self.soc_min > SOC_DROP
+
+    @property
+    def delta_energy(self) -> np.ndarray:
+        """Recovered minus consumed energy [J] of the last cycle (NaN for dropped runs)."""
+        return np.where(self.valid, self.recovered - self.consumed, np.nan)
+
+
+def speed_sweep(spec: VehicleSpec, plant=None, cycles=SIZING_CYCLES, strings=STRINGS, soc0=SOC0, speeds_kmh=SPEEDS_KMH,
+                dt: float = 0.1, scheduler=None, progress: bool = True) -> SpeedSweep:  # fmt: skip
+    """Method 3 (seed 4.4.3): every (capacity, SoC0, V_max,PE) on every cycle, three chained."""
+    plant = plant or build_plant(spec)
+    S, Z, V = np.meshgrid(np.asarray(strings, float), np.asarray(soc0, float), np.asarray(speeds_kmh, float) / 3.6, indexing="ij")
+    cfg = _hybrid(spec, S.size, n_parallel=S.ravel(), soc0=Z.ravel(), max_electric_speed=V.ravel())
+    shape = (len(cycles), *S.shape)
+    arrays = {k: np.empty(shape) for k in ("recovered", "consumed", "delta_soc", "soc_min", "fuel_corrected")}
+    for c, name in enumerate(cycles):
+        last, final, dist = _chained(plant, cfg, name, dt, scheduler, progress, f"V_max,PE sweep {name}")
+        arrays["recovered"][c] = last["battery_in"].reshape(S.shape)
+        arrays["consumed"][c] = last["battery_out"].reshape(S.shape)
+        arrays["delta_soc"][c] = (final["soc"] - final["soc_at_snapshot"]).reshape(S.shape)
+        arrays["soc_min"][c] = final["soc_min"].reshape(S.shape)
+        arrays["fuel_corrected"][c] = soc_corrected_fuel(last, dist).reshape(S.shape)
+    return SpeedSweep(tuple(cycles), np.asarray(strings, float) * CELL_4AH4_NMC.capacity_Ah, np.asarray(soc0, float),
+                      np.asarray(speeds_kmh, float), **arrays, inputs={"dt": dt})  # fmt: skip
+
+
+def equilibrium_points(sweep: SpeedSweep) -> np.ndarray:
+    """V* [km/h] with Delta E = 0 for every (cycle, capacity, SoC0): the first sign change of
+    Delta E from positive to negative along V_max,PE among kept runs, linearly interpolated;
+    NaN where there is none (Figs 4.13-4.15)."""
+    dE = sweep.delta_energy
+    V = sweep.speeds_kmh
+    out = np.full(dE.shape[:-1], np.nan)
+    for idx in np.ndindex(out.shape):
+        d = dE[idx]
+        for k in range(len(V) - 1):
+            a, b = d[k], d[k + 1]
+            if np.isfinite(a) and np.isfinite(b) and a >= 0 > b:
+                out[idx] = V[k] + (V[k + 1] - V[k]) * a / (a - b)
+                break
+    return out
+
+
+def delta_soc_matrix(spec: VehicleSpec, plant, cycles, strings: float, soc0: float, speeds_kmh, dt: float = 0.1) -> np.ndarray:
+    """Eq 4.23: Delta SoC [-] of the last of three chained cycles, for every cycle (rows) run
+    with every cycle's equilibrium speed (columns), at one capacity and SoC0."""
+    plant = plant or build_plant(spec)
+    speeds = np.asarray(speeds_kmh, float)
+    cfg = _hybrid(spec, len(speeds), n_parallel=float(strings), soc0=soc0, max_electric_speed=np.nan_to_num(speeds) / 3.6)
+    rows = []
+    for name in cycles:
+        _, final, _ = _chained(plant, cfg, name, dt, None, False, name)
+        rows.append(final["soc"] - final["soc_at_snapshot"])
+    return np.array(rows)
+
+
+def save_sweep(path, sweep: SpeedSweep, capacity: CapacitySweep | None = None, spec_text: str = "") -> Path:
+    """Results with their inputs in one HDF5 file (written to a temporary name, renamed)."""
+    import h5py
+
+    from maps.atomic import atomic_path
+
+    path = Path(path)
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        f.attrs["spec_yaml"] = spec_text
+        f.attrs["method"] = "seed 4.4.3-4.4.4: V_max,PE x capacity x SoC0, three chained cycles, last minus previous"
+        g = f.create_group("speed_sweep")
+        g["cycle"] = np.array(sweep.cycles, dtype="S")
+        for name, data, units in (("capacity", sweep.capacity_Ah, "Ah"), ("soc0", sweep.soc0, "1"), ("speed", sweep.speeds_kmh, "km/h")):
+            g[name] = data
+            g[name].attrs["units"] = units
+            g[name].make_scale(name)
+        for name in ("recovered", "consumed", "delta_soc", "soc_min", "fuel_corrected"):
+            g[name] = getattr(sweep, name)
+            g[name].attrs["units"] = {"recovered": "J", "consumed": "J", "fuel_corrected": "l/100km"}.get(name, "1")
+            for i, dim in enumerate(("capacity", "soc0", "speed")):
+                g[name].dims[i + 1].attach_scale(g[dim])
+        g["valid"] = sweep.valid
+        g["equilibrium_speed"] = equilibrium_points(sweep)
+        g["equilibrium_speed"].attrs["units"] = "km/h"
+        if capacity is not None:
+            h = f.create_group("capacity_sweep")
+            h["capacity"] = capacity.capacity_Ah
+            for name in ("recovered", "consumed", "fuel", "fuel_corrected", "fuel_conventional", "delta_soc", "max_recoverable"):
+                h[name] = getattr(capacity, name)
+    return path

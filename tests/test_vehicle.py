@@ -248,3 +248,48 @@ def test_bad_vehicle_spec_gives_one_line_and_exit_2(tmp_path, patch, message):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], lines
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_braking_chain_identities_without_inertia(vehicle_spec):
+    """Independent of the balance (which a wrongly booked chain integral would not break):
+    with no engine, belt-rotor or wheel inertia and one gear (a P1f ramp 50 -> 35 km/h at
+    0.6 m/s^2 stays in third), the seed's chain energies (eqs 2.18-2.22) telescope into the
+    loss terms: E_v - |E_wheels| = road load; |E_wheels| - |E_clutch,out| = gearbox loss;
+    |E_clutch,out| - |E_fead| = the engine's drag work; |E_fead| - |E_em| = belt loss."""
+    plant = build_plant(vehicle_spec)._replace(e_inertia=0.0, b_inertia=0.0)
+    dt, a = 0.01, 0.6
+    V0, V1 = 50 / 3.6, 35 / 3.6
+    v = np.arange(V0, V1 - 1e-9, -a * dt)
+    cfg = build_configs(vehicle_spec, 1, strategy="p1f_regen", wheel_inertia=0.0, friction_brakes=0.0, throttle_in_braking=0.0,
+                        traction_allowed=0.0, start_stop=0.0)  # fmt: skip
+    res = simulate(plant, cfg, v, dt=dt, record=True)
+    e = {k: x[0] for k, x in res.energy.items()}
+    assert np.all(res.trace["gear"][0] == 3) and np.all(res.trace["clutch"][0] == 1)
+    M = vehicle_spec.chassis.mass
+    E_v = 0.5 * M * (V0**2 - res.final["v"][0] ** 2)
+    wheels, co, fead, em = -(e["wheels_front_neg"] + e["wheels_rear_neg"]), -e["clutch_out_neg"], -e["fead_neg"], -e["p1f_neg"]
+    tol = 1e-9 * E_v
+    assert abs(E_v - wheels - e["road_load"]) < tol
+    assert abs(wheels - co - e["gearbox_loss"]) < tol
+    assert abs(co - fead - (-e["ice_neg"])) < tol
+    assert abs(fead - em - e["belt_loss"]) < tol
+    assert e["fuel_mass"] == 0.0  # over-run: fuel cut
+    # the belt keeps (1 - creep)(1 - 2 % hysteresis): between that at the slip limit and 0.98
+    belt = Belt()
+    assert (1 - belt.max_pull / belt.axial_stiffness) * 0.98 * fead < em < 0.98 * fead
+
+
+def test_rear_path_loss_is_the_generating_efficiency(vehicle_spec):
+    """P4 generating alone: the rear path costs (1/eta - 1) of the machine's energy."""
+    study = run_braking_study(vehicle_spec, [60.0], [1.5])
+    e = study.energy["p4_open"]
+    eta = vehicle_spec.rear_axle.efficiency
+    np.testing.assert_allclose(e["rear_path_loss"], (1 / eta - 1) * -e["p4_mech"], rtol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["wltc_class3b", "artemis_urban", "us06"])
+def test_every_loss_is_a_loss(cycle_runs, name):
+    """Each dissipation term is non-negative over a run (a sign error would show here)."""
+    e = cycle_runs[name].energy
+    for k in ("road_load", "brake_front", "brake_rear", "gearbox_loss", "rear_path_loss", "belt_loss", "clutch_loss", "p4_loss", "battery_loss"):
+        assert np.all(e[k] >= -1e-9), (k, e[k])

@@ -19,8 +19,10 @@ The inertias are rigidly connected when the clutch is closed (seed 2.2.3), so th
 linear in the acceleration once the torques are chosen: ``M_eff a = sum of drive forces -
 brakes - road load``, with every inertia reflected to the wheels. Gearbox, rear-path and
 belt losses are evaluated on the machines' brake torques (their inertia torques pass
-loss-free); that keeps the step explicit and is a small approximation on homologation
-cycles (the inertia torques are a few percent of the brake torques there).
+loss-free); that keeps the step explicit. On homologation cycles the inertia torques are a
+few percent of the brake torques; in first gear at 2.9 m/s^2 the engine's inertia torque
+(about 22 N m) exceeds its drag (13 N m), and the mesh loss, (1 - eta) |T|, is then taken
+on the wrong torque: an error of about 0.3 N m at the gearbox input.
 
 **Energy bookkeeping.** Every power is integrated over the step with the mean speed
 ``(v_k + v_k+1)/2`` and every inertia with ``J (w_k+1^2 - w_k^2)/2``, which are the exact
@@ -99,8 +101,10 @@ ENERGY_TERMS = (
     "battery_charge_Ah",  # int I dt / 3600 (coulomb count, positive discharging)
     "battery_discharge_Ah_out",  # int max(I, 0) dt / 3600
     "battery_charge_Ah_in",  # int max(-I, 0) dt / 3600
-    "battery_out",  # int max(V I, 0) dt: energy given at the terminals (consumed)
-    "battery_in",  # int max(-V I, 0) dt: energy taken at the terminals (recovered)
+    "battery_out",  # int V_oc I / eta_c, I > 0: stored energy drawn (consumed; eq 4.2's charge times V_oc)
+    "battery_in",  # int eta_c V_oc |I|, I < 0: energy stored (recovered)
+    "battery_terminal_out",  # int max(V I, 0) dt at the terminals
+    "battery_terminal_in",  # int max(-V I, 0) dt
     # the energies of seed eqs 2.18-2.34, each integrated only where its torque/force < 0
     "traction",  # int max(F_x, 0) V: positive tyre work (the balance's reference)
     "wheels_front_neg",  # eq 2.19 / 2.34
@@ -284,6 +288,21 @@ def _interp2(x0, dx, y0, dy, z, x, y):
 
 
 @_jit
+def _cell(x0, dx, y0, dy, nx, ny, x, y):
+    """Cell and weights of (x, y) on a regular grid (clamped), for several tables at once."""
+    s = min(max((x - x0) / dx, 0.0), nx - 1.0)
+    r = min(max((y - y0) / dy, 0.0), ny - 1.0)
+    i = min(int(s), nx - 2)
+    k = min(int(r), ny - 2)
+    return i, k, s - i, r - k
+
+
+@_jit
+def _bilinear(z, i, k, fs, fr):
+    return (z[i, k] * (1 - fs) + z[i + 1, k] * fs) * (1 - fr) + (z[i, k + 1] * (1 - fs) + z[i + 1, k + 1] * fs) * fr
+
+
+@_jit
 def _gear_loss(p, w_in, torque):
     """Gearbox loss torque at the input shaft, the model of ``vehicle.gearbox.Gearbox``."""
     return (p.g_drag0 if w_in > 0 else 0.0) + p.g_drag_w * abs(w_in) + (1.0 - p.g_eta) * abs(torque)
@@ -384,6 +403,8 @@ def _next_gear(p, gear, w_wheel):
 def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_step, snap):
     n_steps = ref.shape[1] - 1
     record = trace.shape[1] > 0
+    jr = j * (ref.shape[0] > 1)  # one shared reference row, or one per configuration (no type unification)
+    jg = j * (grade.shape[0] > 1)
     M = c.mass[j]
     R = c.radius[j]
     i_r = c.rear_ratio[j]
@@ -406,7 +427,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
     h = c.cg_height[j]
     mu = c.friction[j]
 
-    v = ref[j, 0]
+    v = ref[jr, 0]
     gear = _initial_gear(p, v / R)
     shift_left = 0.0
     integ = 0.0
@@ -430,9 +451,9 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
                 snap[j, q] = energy[j, q]
             snap[j, _E.fuel_energy] = energy[j, _E.fuel_mass] * p.fuel_lhv
             snap_soc = soc
-        v_ref0 = ref[j, k]
-        v_ref1 = ref[j, k + 1]
-        alpha = math.atan(grade[j, k])
+        v_ref0 = ref[jr, k]
+        v_ref1 = ref[jr, k + 1]
+        alpha = math.atan(grade[jg, k])
         # ---- gear: shift rule on the speed at the start of the step
         w_wheel = v / R
         since_shift += dt
@@ -489,17 +510,19 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
                 tmin_p4 = _interp1(p.m_w0, p.m_dw, p.m_tmin, w_m)
             if strategy == SIMPLE_HYBRID and not ideal_p4:
                 # battery current limits at this SoC, as DC-link currents of the P4 inverter
-                i_dis = _interp1(p.c_soc0, p.c_dsoc, p.c_i_dis, soc) * n_par
-                i_chg = _interp1(p.c_soc0, p.c_dsoc, p.c_i_chg, soc) * n_par
-                r_pack = _interp1(p.c_soc0, p.c_dsoc, p.c_r_dis, soc) * p.c_series / n_par
-                v_term = max(voc - r_pack * i_dis, 0.5 * voc)
+                # (only the side the step needs, both when recording)
                 p_aux = c.aux_power[j]
-                i_dc_max = max((v_term * i_dis - p_aux) / p.m_vdc, 0.0)
-                r_chg = _interp1(p.c_soc0, p.c_dsoc, p.c_r_chg, soc) * p.c_series / n_par
-                i_dc_min = -(voc + r_chg * i_chg) * i_chg / p.m_vdc - p_aux / p.m_vdc
-                i_dc_min = min(i_dc_min, 0.0)
-                tmax_p4 = min(tmax_p4, _interp2(p.m_w0, p.m_dw, p.m_up0, p.m_dup, p.m_t_up, w_m, i_dc_max))
-                tmin_p4 = max(tmin_p4, _interp2(p.m_w0, p.m_dw, p.m_down0, p.m_ddown, p.m_t_down, w_m, i_dc_min))
+                if not braking or record:
+                    i_dis = _interp1(p.c_soc0, p.c_dsoc, p.c_i_dis, soc) * n_par
+                    r_pack = _interp1(p.c_soc0, p.c_dsoc, p.c_r_dis, soc) * p.c_series / n_par
+                    v_term = max(voc - r_pack * i_dis, 0.5 * voc)
+                    i_dc_max = max((v_term * i_dis - p_aux) / p.m_vdc, 0.0)
+                    tmax_p4 = min(tmax_p4, _interp2(p.m_w0, p.m_dw, p.m_up0, p.m_dup, p.m_t_up, w_m, i_dc_max))
+                if braking or record:
+                    i_chg = _interp1(p.c_soc0, p.c_dsoc, p.c_i_chg, soc) * n_par
+                    r_chg = _interp1(p.c_soc0, p.c_dsoc, p.c_r_chg, soc) * p.c_series / n_par
+                    i_dc_min = min(-(voc + r_chg * i_chg) * i_chg / p.m_vdc - p_aux / p.m_vdc, 0.0)
+                    tmin_p4 = max(tmin_p4, _interp2(p.m_w0, p.m_dw, p.m_down0, p.m_ddown, p.m_t_down, w_m, i_dc_min))
                 # deratings: SoC, motor and battery temperature (membership functions)
                 t_wind = c.coolant_temperature[j] + rise_w
                 f_t = _membership(t_wind, p.ems_motor_full, p.ems_motor_zero)
@@ -694,7 +717,13 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
                     energy[j, _E.p1f_neg] += t_p1f * w_e_bar * p.b_ratio * dt
                 energy[j, _E.p1f_electric] += t_p1f * w_e_bar * p.b_ratio * dt  # ideal P1f machine
             # fired unless the engine only drags (fuel cut in over-run, seed 2.2.2)
-            fuel = _engine_fuel(p, w_in, t_e) if t_e > -drag * avail * (1 - 1e-12) else 0.0
+            fuel = 0.0
+            if t_e > -drag * avail * (1 - 1e-12) and avail > 0:
+                # the torque is given in the part of the step without a shift gap; in the gap
+                # the unloaded engine idles
+                fuel = (1.0 - interrupt) * _engine_fuel(p, w_in, t_e / avail) + interrupt * p.e_idle_fuel
+            elif not braking and avail <= 0:
+                fuel = p.e_idle_fuel
             w_e_end = w_e1
         elif clutch == SLIPPING:
             w_in_bar = w_e_bar
@@ -729,10 +758,11 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
                 energy[j, _E.regen_electric] += p_p4 * dt
         if has_p4 and not ideal_p4:
             # first-order thermal model, exact over the step (seed eqs 3.95, 4.x)
-            kw = _interp2(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_K_w, w_m_bar, t_m)
-            tw = _interp2(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_tau_w, w_m_bar, t_m)
-            km = _interp2(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_K_m, w_m_bar, t_m)
-            tm = _interp2(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_tau_m, w_m_bar, t_m)
+            ci, ck, cs, cr = _cell(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_K_w.shape[0], p.m_K_w.shape[1], w_m_bar, t_m)
+            kw = _bilinear(p.m_K_w, ci, ck, cs, cr)
+            tw = _bilinear(p.m_tau_w, ci, ck, cs, cr)
+            km = _bilinear(p.m_K_m, ci, ck, cs, cr)
+            tm = _bilinear(p.m_tau_m, ci, ck, cs, cr)
             if tw > 0 and not math.isnan(kw):
                 rise_w = kw * loss + (rise_w - kw * loss) * math.exp(-dt / tw)
             if tm > 0 and not math.isnan(km):
@@ -758,11 +788,13 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
             if i_b >= 0:
                 soc -= i_b * dt / (p.c_eta_charge * cap_As)
                 energy[j, _E.battery_discharge_Ah_out] += i_b * dt / 3600.0
-                energy[j, _E.battery_out] += v_b * i_b * dt
+                energy[j, _E.battery_out] += voc * i_b * dt / p.c_eta_charge
+                energy[j, _E.battery_terminal_out] += v_b * i_b * dt
             else:
                 soc -= p.c_eta_charge * i_b * dt / cap_As
                 energy[j, _E.battery_charge_Ah_in] -= i_b * dt / 3600.0
-                energy[j, _E.battery_in] -= v_b * i_b * dt
+                energy[j, _E.battery_in] -= p.c_eta_charge * voc * i_b * dt
+                energy[j, _E.battery_terminal_in] -= v_b * i_b * dt
             soc_min = min(soc_min, soc)
             heat = r_pack * i_b * i_b
             rise_b = p.c_K * heat / (p.c_series * n_par)  # per-cell gain: every cell carries its share
@@ -810,7 +842,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
 
     # the engine's remaining spin energy (it is stopped or idles at the end): stays stored
     energy[j, _E.fuel_energy] = energy[j, _E.fuel_mass] * p.fuel_lhv
-    energy[j, _E.driver_max_error] = max(e_max, abs(ref[j, n_steps] - v)) if c.track_above[j] == 0.0 else e_max
+    energy[j, _E.driver_max_error] = max(e_max, abs(ref[jr, n_steps] - v)) if c.track_above[j] == 0.0 else e_max
     final[j, 0] = v
     final[j, 1] = soc
     final[j, 2] = rise_w
@@ -824,7 +856,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
 
 @nb.njit(cache=True, parallel=True, nogil=True)
 def _run_batch(ref, grade, dt, p, c, energy, trace, final, sample_every, snap_step, snap):
-    for j in nb.prange(ref.shape[0]):
+    for j in nb.prange(energy.shape[0]):
         _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_step, snap)
 
 
@@ -854,14 +886,12 @@ def simulate(plant: Plant, configs: Configs, reference, grade=None, dt: float = 
     the last of three chained cycles is the end minus the snapshot after two).
     """
     n = len(configs.mass)
-    ref = np.asarray(reference, dtype=float)
-    ref = np.broadcast_to(ref, (n, ref.shape[-1])) if ref.ndim == 1 else ref
-    if grade is None:
-        gr = np.zeros((1, ref.shape[1]))
-        gr = np.broadcast_to(gr, ref.shape)
-    else:
-        gr = np.asarray(grade, dtype=float)
-        gr = np.broadcast_to(gr, ref.shape) if gr.ndim == 1 else gr
+    ref = np.atleast_2d(np.asarray(reference, dtype=float))  # (1, n_steps + 1): shared by the batch
+    if ref.shape[0] not in (1, n):
+        raise ValueError(f"reference: {ref.shape[0]} rows for {n} configurations (give 1 or {n})")
+    gr = np.zeros((1, ref.shape[1])) if grade is None else np.atleast_2d(np.asarray(grade, dtype=float))
+    if gr.shape[1] != ref.shape[1] or gr.shape[0] not in (1, n):
+        raise ValueError(f"grade: shape {gr.shape} does not match the reference {ref.shape}")
     cfg = Configs(*(np.ascontiguousarray(np.broadcast_to(np.asarray(x, float), (n,))) for x in configs))
     energy = np.zeros((n, len(ENERGY_TERMS)))
     n_samples = (ref.shape[1] - 2) // sample_every + 1 if record else 0

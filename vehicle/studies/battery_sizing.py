@@ -5,8 +5,11 @@
    E_res-, and the capacity Q = E_reg,pot / (3.6 V_DC) [Ah, kJ] that would store it all.
 2. **Capacity sweep with every e-powertrain limit** (Figs 4.6-4.8): Simple Hybrid without a
    speed limit on electric traction (electric until a limit acts), three chained cycles,
-   results of the last minus the previous one: recovered and consumed energy at the battery
-   terminals, the exploited capacity Q_act, fuel against the conventional car.
+   results of the last minus the previous one: recovered and consumed energy of the cells
+   (V_oc times the charge of eq 4.2, so that Delta E = 0 is Delta SoC = 0 up to the
+   variation of V_oc; at the terminals the resistance losses, about 7 % of the throughput of
+   a 5-string pack at 600 A, would make an energy balance a net discharge), the exploited
+   capacity Q_act, fuel against the conventional car.
 3. **V_max,PE x capacity x SoC0** (Figs 4.10-4.12): the same with electric traction only
    below V_max,PE; a run whose SoC falls to the start of the traction derating (30 %) is
    dropped, as the seed drops runs that reach the minimum SoC (V_max,PE is then no longer
@@ -110,8 +113,8 @@ class CapacitySweep:
 
     cycles: tuple
     capacity_Ah: np.ndarray
-    recovered: np.ndarray  # J, into the battery over the last cycle
-    consumed: np.ndarray  # J, out of the battery
+    recovered: np.ndarray  # J, stored in the cells over the last cycle (eta_c V_oc |I|)
+    consumed: np.ndarray  # J, drawn from the cells (V_oc I / eta_c)
     fuel: np.ndarray  # l/100 km, last cycle, as run
     fuel_corrected: np.ndarray  # l/100 km, corrected for the last cycle's battery energy
     fuel_conventional: np.ndarray  # l/100 km, (n_cycles,)

@@ -15,10 +15,15 @@ The belt keeps its slip limit, which is what restricts P1f to small deceleration
 ramp cannot be followed (the belt slips, or the engine drag alone exceeds the deceleration)
 the run is flagged.
 
-Every energy is the integral of its torque or force times speed where that torque or force
-is negative (braking), as the seed's equations say. The kinetic energy is E_v = M V0^2 / 2
-(eq 2.18); the rotating parts (wheels, engine, machines) give their own kinetic energy to
-the components downstream of them.
+Every energy along the chain is the integral of its torque or force times speed where that
+torque or force is negative (braking), as the seed's equations say. The energy "at the
+machine" is the net one (generating less any motoring needed to hold the ramp against drag
+and road load; a ramp that needs more than 1 % of E_v of motoring is flagged). The kinetic
+energy is E_v = M V0^2 / 2 (eq 2.18); the rotating parts (wheels, the engine in its gear,
+the machines) add their own, which :meth:`BrakingStudy.kinetic_total` gives. Dissipation
+shares come from the loss terms of the run, where each loss is booked as it occurs. Below
+about 6 km/h the P1f chain cannot brake (the clutch opens in first gear) while P4 brakes to
+rest.
 """
 
 from __future__ import annotations
@@ -60,6 +65,7 @@ class BrakingStudy:
     energy: dict
     followed: dict  # arch -> bool (n_speed, n_decel): the ramp was followed within 2 km/h
     rear_efficiency: float = 0.95
+    engine_kinetic_end: dict = None  # arch -> spin energy of the engine at the end [J]
 
     @property
     def kinetic(self) -> np.ndarray:
@@ -67,33 +73,42 @@ class BrakingStudy:
         V0 = self.speeds_kmh[:, None] / 3.6 + 0 * self.decelerations[None, :]
         return 0.5 * self.mass * V0**2
 
-    def at_motor(self, arch: str) -> np.ndarray:
-        """|energy reaching the machine| (eq 2.22 for P1f, 2.31 for P4)."""
+    def kinetic_total(self, arch: str) -> np.ndarray:
+        """All kinetic energy at the start: the vehicle plus its rotating parts (wheels, the
+        engine in its gear, the machines), from the run's own bookkeeping: what is stored at
+        the end (the idling or stopped engine) minus the changes."""
         e = self.energy[arch]
-        return -(e["p1f_neg"] if arch == "p1f" else e["p4_neg"])
+        return self.engine_kinetic_end[arch] - e["kinetic_vehicle"] - e["kinetic_rotating"]
+
+    def at_motor(self, arch: str) -> np.ndarray:
+        """Net energy gained by the machine over the ramp, -int T w (its generating phases of
+        eqs 2.22 / 2.31 less any motoring against drag and road load)."""
+        e = self.energy[arch]
+        return -(e["p1f_mech"] if arch == "p1f" else e["p4_mech"])
+
+    def motoring(self, arch: str) -> np.ndarray:
+        """Energy the machine had to give (motoring) to hold the ramp."""
+        e = self.energy[arch]
+        return (e["p1f_mech"] - e["p1f_neg"]) if arch == "p1f" else (e["p4_mech"] - e["p4_neg"])
 
     def recovered_fraction(self, arch: str) -> np.ndarray:
+        """Net energy at the machine over the vehicle's kinetic energy E_v (seed's normalisation)."""
         return self.at_motor(arch) / self.kinetic
 
     def dissipation_shares(self, arch: str) -> dict:
-        """Shares of the total dissipation |E_v| - |E_em| per component (seed Figs 2.5, 2.8),
-        each a telescoping difference of the energies along the chain, so they sum to 1.
-
-        P1f (eqs 2.23-2.27): road load, front powertrain, engine, belt drive.
-        P4 (eqs 2.35-2.39): road load, rear powertrain, and the front axle split into the
-        front powertrain and the engine (the seed's eq 2.37 writes the front difference with
-        the opposite sign; energy flows from the wheels into the engine here)."""
+        """Shares of the energy dissipated on the way from the road to the machine (seed Figs
+        2.5, 2.8), from the loss terms of the run (each booked where it occurs, so rotating
+        energy and clutch synchronisation are where they belong): road load; front powertrain
+        (gearbox, final drive, clutch and synchronisation); engine (its drag work); belt
+        drive; rear powertrain. They sum to one."""
         e = self.energy[arch]
-        Ev = self.kinetic
-        wf, wr = -e["wheels_front_neg"], -e["wheels_rear_neg"]
-        em = self.at_motor(arch)
-        total = Ev - em
+        parts = {"road load": e["road_load"], "front powertrain": e["gearbox_loss"] + e["clutch_loss"],
+                 "engine": -e["engine_work"], "belt drive": e["belt_loss"], "rear powertrain": e["rear_path_loss"]}  # fmt: skip
         if arch == "p1f":
-            co, fead = -e["clutch_out_neg"], -e["fead_neg"]
-            parts = {"road load": Ev - wf - wr, "front powertrain": wf + wr - co, "engine": co - fead, "belt drive": fead - em}
+            parts.pop("rear powertrain")
         else:
-            ice = -e["ice_neg"]
-            parts = {"road load": Ev - wf - wr, "rear powertrain": wr - em, "front powertrain": wf - ice, "engine": ice}
+            parts.pop("belt drive")
+        total = sum(parts.values())
         return {k: v / total for k, v in parts.items()}
 
 
@@ -117,14 +132,19 @@ def run_braking_study(spec: VehicleSpec, speeds_kmh=DEFAULT_SPEEDS_KMH, decelera
     batch = type(cfgs[0])(*(np.concatenate(f) for f in zip(*cfgs)))
     res = simulate(plant, batch, np.vstack([ref] * len(cases)), dt=dt)
     shape = (len(speeds), len(decels))
-    energy, followed = {}, {}
+    energy, followed, end_kinetic = {}, {}, {}
     for k, arch in enumerate(cases):
         sl = slice(k * n, (k + 1) * n)
         energy[arch] = {name: v[sl].reshape(shape) for name, v in res.energy.items()}
         # and without traction from the engine (the driver would otherwise keep some throttle
         # where road load and engine drag alone decelerate more than the ramp)
-        followed[arch] = (energy[arch]["driver_max_error"] * 3.6 < 2.0) & (energy[arch]["engine_traction_work"] == 0.0)
-    return BrakingStudy(speeds, decels, spec.chassis.mass, energy, followed, spec.rear_axle.efficiency)
+        # and without the machine motoring more than 1 % of E_v against drag and road load
+        e = energy[arch]
+        V0 = speeds[:, None] / 3.6
+        motoring = (e["p1f_mech"] - e["p1f_neg"]) + (e["p4_mech"] - e["p4_neg"])
+        followed[arch] = (e["driver_max_error"] * 3.6 < 2.0) & (e["engine_traction_work"] == 0.0) & (motoring < 0.01 * 0.5 * spec.chassis.mass * V0**2)
+        end_kinetic[arch] = res.final["engine_kinetic"][sl].reshape(shape)
+    return BrakingStudy(speeds, decels, spec.chassis.mass, energy, followed, spec.rear_axle.efficiency, end_kinetic)
 
 
 # ------------------------------------------------------------------ report and figures

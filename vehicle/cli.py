@@ -2,6 +2,7 @@
 
     p4-vehicle braking-study vehicle.yaml -o out/braking     # seed 2.3, Figs 2.3-2.12
     p4-vehicle run vehicle.yaml --cycle wltc_class3b -o out/run
+    p4-vehicle battery-sizing vehicle.yaml -o out/battery_sizing  # seed 4.4, Figs 4.5-4.15
 
 Bad input gives one line naming the field and exit code 2; outputs are written to temporary
 names and renamed into place.
@@ -26,6 +27,16 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--decelerations", type=float, nargs="+", default=None, help="m/s^2, positive")
     b.add_argument("--map-limits", action="store_true", help="use the map file's machine instead of the seed's lossless one")
     b.add_argument("--no-plots", action="store_true")
+    z = sub.add_parser("battery-sizing", help="battery sizing, methods 1-4 of seed 4.4 (Figs 4.5-4.15)")
+    z.add_argument("spec", type=Path)
+    z.add_argument("-o", "--out", type=Path, default=Path("out/battery_sizing"))
+    z.add_argument("--cycles", nargs="+", default=None, help="default: nedc ftp75 wltc_class3b artemis")
+    z.add_argument("--strings", type=int, nargs="+", default=None, help="parallel 4.4 Ah strings (default 1..10)")
+    z.add_argument("--soc0-percent", type=float, nargs="+", default=None, help="default 40 50 60 70")
+    z.add_argument("--speeds-kmh", type=float, nargs="+", default=None, help="V_max,PE values (default 20..40)")
+    z.add_argument("--dt", type=float, default=0.1, help="time step [s]")
+    z.add_argument("--scheduler", default=None, help="dask.distributed scheduler address (default: the local cores)")
+    z.add_argument("--no-plots", action="store_true")
     r = sub.add_parser("run", help="drive cycles with the vehicle's strategy and with the conventional car")
     r.add_argument("spec", type=Path)
     r.add_argument("--cycle", nargs="+", default=["wltc_class3b"])
@@ -68,6 +79,20 @@ def main(argv=None) -> int:
             study = run_braking_study(spec, args.speeds_kmh or DEFAULT_SPEEDS_KMH, args.decelerations or DEFAULT_DECELERATIONS,
                                       ideal_machines=not args.map_limits, motor=motor)  # fmt: skip
             files = write_braking_report(study, args.out, plots=not args.no_plots)
+        elif args.command == "battery-sizing":
+            _positive("speeds-kmh", args.speeds_kmh)
+            _positive("strings", args.strings)
+            _positive("dt", [args.dt])
+            for z in args.soc0_percent or ():
+                if not 0 < z < 100:
+                    raise SpecError(f"--soc0-percent = {z:g}: must be between 0 and 100")
+            from .studies.battery_sizing import SIZING_CYCLES
+            from .studies.sizing_report import run_sizing_study, write_sizing_report
+
+            res = run_sizing_study(spec, cycles=args.cycles or SIZING_CYCLES, strings=args.strings,
+                                   soc0=None if args.soc0_percent is None else [z / 100 for z in args.soc0_percent],
+                                   speeds_kmh=args.speeds_kmh, dt=args.dt, scheduler=args.scheduler)  # fmt: skip
+            files = write_sizing_report(res, args.out, spec_text=args.spec.read_text(), plots=not args.no_plots)
         else:
             from .report import run_and_report
 

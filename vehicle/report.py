@@ -12,6 +12,7 @@ from maps.atomic import atomic_path, atomic_write_text
 from .model import ENERGY_TERMS, TRACE_FIELDS
 from .run import SINKS, SOURCES, run_cycle
 from .spec import VehicleSpec, build_configs, build_plant
+from .studies.battery_sizing import soc_corrected_fuel
 
 __all__ = ["run_and_report"]
 
@@ -27,15 +28,16 @@ def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool 
     written, rows, md = [], [], []
     md += [f"# {spec.name}: cycle runs", "", f"Strategy `{spec.ems.strategy}` against the conventional car (same engine, "
            "gearbox, driver). Energies in kJ. Balance: work in minus stored and dissipated, over the traction energy.", "",
-           "| cycle | car | fuel [l/100 km] | vs conventional | SoC end - start | regen at DC [kJ] | RMS / max speed error [km/h] | balance |",
-           "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+           "| cycle | car | fuel [l/100 km] | SoC-corrected | vs conventional | SoC end - start | regen at DC [kJ] | RMS / max speed error [km/h] | balance |",
+           "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for name in cycles:
         run = run_cycle(plant, cfg, name, dt=dt, repeat=repeat, record=True, sample_every=every)
         fuel = run.fuel_l_per_100km
+        corrected = soc_corrected_fuel(run.energy, run.distance[0])
         for k, label in enumerate((spec.ems.strategy, "conventional")):
             dsoc = run.final["soc"][k] - spec.battery.soc_initial if k == 0 and spec.ems.strategy == "simple_hybrid" else 0.0
-            rel = 100 * (fuel[k] / fuel[1] - 1)
-            md.append(f"| {run.cycle} | {label} | {fuel[k]:.2f} | {rel:+.1f} % | {100 * dsoc:+.1f} % | "
+            rel = 100 * (corrected[k] / corrected[1] - 1)
+            md.append(f"| {run.cycle} | {label} | {fuel[k]:.2f} | {corrected[k]:.2f} | {rel:+.1f} % | {100 * dsoc:+.1f} % | "
                       f"{-run.energy['regen_electric'][k] / 1e3:.0f} | {run.speed_error_rms[k]:.3f} / {run.speed_error_max[k]:.2f} | "
                       f"{run.balance_residual[k]:.1e} |")  # fmt: skip
             rows.append([run.cycle, label] + [f"{run.energy[t][k]:.6g}" for t in ENERGY_TERMS])
@@ -46,7 +48,9 @@ def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool 
         written.append(atomic_write_text(out / f"trace_{run.cycle}.csv", trace_csv))
         if plots:
             written.append(_history_figure(run, spec, out / f"fig_4_9_history_{run.cycle}.png"))
-    md += ["", "Energy terms (work in: " + ", ".join(SOURCES) + "; stored and dissipated: " + ", ".join(SINKS) + ") are in "
+    md += ["", "SoC-corrected: the run's net battery energy (int V_oc I) charged at the engine's average brake "
+           "efficiency on that run (vehicle.studies.battery_sizing.soc_corrected_fuel); the comparison uses it. "
+           "Chain the cycle (--repeat 3) for a charge-sustaining run.", "", "Energy terms (work in: " + ", ".join(SOURCES) + "; stored and dissipated: " + ", ".join(SINKS) + ") are in "
            "`energy.csv`; the time histories (1 s samples) in `trace_<cycle>.csv`.", ""]  # fmt: skip
     written.append(atomic_write_text(out / "energy.csv", "cycle,car," + ",".join(ENERGY_TERMS) + "\n" + "\n".join(",".join(r) for r in rows) + "\n"))
     written.append(atomic_write_text(out / "report.md", "\n".join(md) + "\n"))

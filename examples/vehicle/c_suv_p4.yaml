@@ -40,13 +40,13 @@ driver:
   ki_per_s2: 0.1
 
 battery:
-  n_parallel: 2                     # 2 x 4.4 Ah strings (seed Fig 4.1: 4.4 ... 39.6 Ah)
+  n_parallel: 5                     # 5 x 4.4 Ah = 22 Ah: the smallest pack with an equilibrium point on all four sizing cycles at SoC0 70 % (p4-vehicle battery-sizing)
   soc_initial_percent: 60
   temperature_C: 25
 
 ems:
   strategy: simple_hybrid           # seed 4.3.2
-  max_electric_speed_kmh: 30        # V_max,PE (seed: 20-40 km/h)
+  max_electric_speed_kmh: 35        # V_max,PE (seed: 20-40 km/h); equilibrium speeds at 22 Ah are 31-40 km/h by cycle
   start_stop: true
   clutch_open_braking: true
   aux_power_W: 0                    # no electrified accessories: the 12 V network keeps its alternator on the FEAD (seed 4.2.3)

@@ -1,0 +1,213 @@
+"""Battery, energy management and battery sizing (seed chapter 4)."""
+
+import h5py
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vehicle.battery import CELL_4AH4_NMC, ocv_nmc_graphite, pack_current
+from vehicle.model import MODE_ELECTRIC, simulate
+from vehicle.run import resample, run_cycle
+from vehicle.cycles import load_cycle
+from vehicle.spec import build_configs, build_plant
+from vehicle.studies.battery_sizing import (
+    capacity_sweep, equilibrium_points, recoverable_energy, save_sweep, soc_corrected_fuel, speed_sweep,
+)  # fmt: skip
+from vehicle.studies.sizing_report import saturation_capacity
+from vehicle.sweep import run_sweep
+
+
+@pytest.fixture(scope="module")
+def plant(vehicle_spec):
+    return build_plant(vehicle_spec)
+
+
+def test_ocv_default_matches_the_reference_data():
+    """shared/docs/reference-data.md: the LG M50 full cell runs from about 3.3 V at 10 % to
+    4.1 V at 90 % SoC (within 0.05 V), rising monotonically."""
+    assert ocv_nmc_graphite(0.1) == pytest.approx(3.30, abs=0.05)
+    assert ocv_nmc_graphite(0.9) == pytest.approx(4.10, abs=0.05)
+    assert np.all(np.diff(ocv_nmc_graphite(np.linspace(0.05, 1, 50))) > 0)
+
+
+@settings(max_examples=50, deadline=None)
+@given(power=st.floats(-40e3, 40e3), n=st.integers(1, 10), soc=st.floats(0.15, 0.9))
+def test_zero_order_current_solves_eq_4_3(power, n, soc):
+    """Eq 4.4 is the physical root of P = V_oc I - R I^2 (eq 4.3)."""
+    voc, r_dis, r_chg, *_ = CELL_4AH4_NMC.pack(n, soc)
+    r = r_dis if power >= 0 else r_chg
+    if power > voc**2 / (4 * r):
+        return  # beyond the pack's largest power: no real current
+    i = pack_current(voc, r, power)
+    assert voc * i - r * i**2 == pytest.approx(power, abs=1e-6 * max(abs(power), 1.0))
+    assert abs(i) < voc / (2 * r) + 1e-9  # the smaller root
+
+
+def test_soc_agrees_with_coulomb_counting(plant, vehicle_spec):
+    """Seed eq 4.2: the SoC change equals the battery current integral (discharge / eta_c,
+    charge x eta_c) over the capacity, to 1e-9; the counters equal the recorded current's
+    own integral (numpy over the trace) to 1e-9."""
+    cfg = build_configs(vehicle_spec, 3, n_parallel=np.array([1.0, 3, 8]), soc0=0.6)
+    run = run_cycle(plant, cfg, "wltc_class3b", dt=0.1, record=True)
+    e = run.energy
+    eta = CELL_4AH4_NMC.eta_charge
+    Q = cfg.n_parallel * CELL_4AH4_NMC.capacity_Ah
+    expected = -(e["battery_discharge_Ah_out"] / eta - eta * e["battery_charge_Ah_in"]) / Q
+    np.testing.assert_allclose(run.final["soc"] - 0.6, expected, rtol=1e-9, atol=1e-12)
+    i = run.trace["battery_current"]
+    np.testing.assert_allclose(np.maximum(i, 0).sum(axis=1) * 0.1 / 3600, e["battery_discharge_Ah_out"], rtol=1e-9)
+    np.testing.assert_allclose(np.maximum(-i, 0).sum(axis=1) * 0.1 / 3600, e["battery_charge_Ah_in"], rtol=1e-9)
+    assert np.all(np.abs(run.final["soc"] - 0.6) > 1e-3)  # the battery did work
+
+
+def _first_limits(plant, spec, **kw):
+    """P4 torque limits of the first step at 20 km/h, for configurations given by ``kw``."""
+    n = len(next(iter(kw.values())))
+    cfg = build_configs(spec, n, n_parallel=30.0, **kw)  # a pack whose currents do not bind
+    res = simulate(plant, cfg, np.full(11, 20 / 3.6), dt=0.1, record=True)
+    return res.trace["p4_torque_limit_max"][:, 0], res.trace["p4_torque_limit_min"][:, 0]
+
+
+@pytest.mark.parametrize(
+    ("field", "values", "expect_trac", "expect_regen"),
+    [
+        # seed 4.3.1: traction derated from 30 % to zero at 20 % SoC
+        ("soc0", [0.5, 0.30, 0.25, 0.20, 0.15], [1, 1, 0.5, 0, 0], None),
+        # regeneration derated from 80 % to zero at 90 % SoC
+        ("soc0", [0.5, 0.80, 0.85, 0.90, 0.95], None, [1, 1, 0.5, 0, 0]),
+        # winding temperature 110 -> 130 degC (coolant 50 degC + rise), both directions
+        ("motor_rise0", [0.0, 60.0, 70.0, 80.0, 90.0], [1, 1, 0.5, 0, 0], [1, 1, 0.5, 0, 0]),
+        # battery temperature 50 -> 60 degC
+        ("battery_temperature0", [25.0, 50.0, 55.0, 60.0, 65.0], [1, 1, 0.5, 0, 0], [1, 1, 0.5, 0, 0]),
+    ],
+)
+def test_each_derating_acts_where_the_seed_says(plant, vehicle_spec, field, values, expect_trac, expect_regen):
+    tmax, tmin = _first_limits(plant, vehicle_spec, **{field: np.array(values)})
+    assert tmax[0] > 50 and tmin[0] < -50  # the machine's own limits at 20 km/h
+    if expect_trac is not None:
+        np.testing.assert_allclose(tmax / tmax[0], expect_trac, atol=1e-9)
+    if expect_regen is not None:
+        np.testing.assert_allclose(tmin / tmin[0], expect_regen, atol=1e-9)
+
+
+def test_battery_current_limit_binds_through_the_inverted_map(plant, vehicle_spec):
+    """Eq 4.5: with one 4.4 Ah string (20C = 88 A) the traction limit is the torque whose DC
+    current the battery can give, from the inverted DC-current map (well below the envelope)."""
+    cfg = build_configs(vehicle_spec, 2, n_parallel=np.array([1.0, 30.0]), soc0=0.6)
+    res = simulate(plant, cfg, np.full(11, 40 / 3.6), dt=0.1, record=True)
+    t1, t30 = res.trace["p4_torque_limit_max"][:, 0]
+    assert t1 < 0.5 * t30
+    # the DC current at that torque is the battery's limit (less its voltage drop), as a DC-link current
+    w = 40 / 3.6 / vehicle_spec.chassis.rolling_radius * vehicle_spec.rear_axle.ratio
+    from maps.io import read_map_file
+
+    maps = read_map_file(vehicle_spec.rear_axle.motor_map)
+    voc, r, _, i_dis, _ = CELL_4AH4_NMC.pack(1, 0.6)
+    i_dc_max = (voc - r * i_dis) * i_dis / maps.machine["V_dc"]
+    assert float(maps.i_dc(w, t1)) == pytest.approx(i_dc_max, rel=0.02)
+
+
+def test_simple_hybrid_rules(plant, vehicle_spec):
+    """Seed 4.3.2 on the WLTC: pure electric only below V_max,PE with the clutch open and no
+    fuel; no blended mode (the P4 gives no traction torque while the engine drives);
+    regeneration first (friction brakes only with the P4 at its limit); start and stop: no
+    idle fuel at standstill, which the conventional car burns (0.64 l/h)."""
+    cfg = build_configs(vehicle_spec, 2, strategy=np.array([3.0, 0.0]), start_stop=np.array([1.0, 0.0]), n_parallel=6.0)
+    run = run_cycle(plant, cfg, "wltc_class3b", dt=0.1, record=True)
+    tr = {k: v[0] for k, v in run.trace.items()}
+    ev = tr["mode"] == MODE_ELECTRIC
+    assert ev.sum() > 1000
+    assert np.all(tr["clutch"][ev] == 0) and np.all(tr["fuel_rate"][ev] == 0) and np.all(tr["engine_torque"][ev] == 0)
+    assert np.all(tr["v_ref"][ev] <= vehicle_spec.ems.max_electric_speed + 0.5)
+    engine = (tr["clutch"] == 1) & (tr["engine_torque"] > 0)
+    assert engine.sum() > 1000 and np.all(tr["p4_torque"][engine] <= 0)
+    braking = tr["brake_force"] > 1.0
+    assert np.all(tr["p4_torque"][braking] <= tr["p4_torque_limit_min"][braking] + 1e-6)
+    stopped = (tr["v"] == 0) & (tr["v_ref"] == 0)
+    assert np.all(tr["fuel_rate"][stopped] == 0)
+    conv_stopped = (run.trace["v"][1] == 0) & (run.trace["v_ref"][1] == 0)
+    np.testing.assert_allclose(run.trace["fuel_rate"][1][conv_stopped], 0.64 * 0.745 / 3600, rtol=1e-12)
+
+
+def test_recoverable_energy_closed_form(vehicle_spec, tmp_path):
+    """Method 1 on a trapezoid trace (0 -> 72 km/h at 1 m/s^2, cruise, -> 0 at 0.8 m/s^2):
+    E_kin+ = M V^2/2, and the resistance work while decelerating is f0 V^2/(2d) + f2 V^4/(4d)."""
+    V, a, d = 20.0, 1.0, 0.8
+    t = np.arange(0, V / a + 30 + V / d + 10 + 1e-9, 0.5)
+    v = np.clip(np.minimum(a * t, V - d * (t - V / a - 30)), 0, V)
+    path = tmp_path / "trapezoid.csv"
+    path.write_text("time_s,speed_kmh\n" + "\n".join(f"{x:.1f},{y * 3.6:.6f}" for x, y in zip(t, v)))
+    e = recoverable_energy(vehicle_spec, str(path), dt=0.05)
+    M, ch = vehicle_spec.chassis.mass, vehicle_spec.chassis
+    assert e["kin_plus"] == pytest.approx(0.5 * M * V**2, rel=0.01)
+    assert e["res_minus"] == pytest.approx(ch.road_load_f0 * V**2 / (2 * d) + ch.road_load_f2 * V**4 / (4 * d), rel=0.01)
+    assert e["reg_pot"] == pytest.approx(e["kin_plus"] - e["res_minus"])
+    assert e["capacity_Ah"] == pytest.approx(e["reg_pot"] / 1e3 / (3.6 * 48.2), rel=0.01)
+
+
+@pytest.fixture(scope="module")
+def cap_sweep(plant, vehicle_spec):
+    return capacity_sweep(vehicle_spec, plant, strings=[1, 2, 4, 6, 8, 10], progress=False)
+
+
+def test_recovered_energy_saturates_and_the_saturation_grows_with_severity(cap_sweep):
+    """Seed Figs 4.6-4.7: the recovered energy rises with capacity and saturates, and the
+    capacity where it saturates grows NEDC < FTP-75 < WLTC < Artemis."""
+    r = cap_sweep.recovered
+    assert np.all(np.diff(r, axis=1) > -0.01 * r[:, -1:])
+    gains = np.diff(r, axis=1) / np.diff(cap_sweep.capacity_Ah)
+    assert np.all(gains[:, -1] < 0.2 * gains[:, 0])
+    sat = saturation_capacity(cap_sweep)
+    assert np.all(np.diff(sat) > 0), sat
+    # the chained runs are charge-sustaining: the last cycle's SoC change is small
+    assert np.all(np.abs(cap_sweep.delta_soc) < 0.01)
+    assert np.all(cap_sweep.reduction > 0)
+
+
+def test_soc_correction_follows_the_net_battery_energy(cap_sweep, plant, vehicle_spec):
+    """The corrected fuel adds fuel for a net discharge and credits a net charge."""
+    cfg = build_configs(vehicle_spec, 2, n_parallel=4.0, soc0=np.array([0.35, 0.85]), max_electric_speed=1e3)
+    run = run_cycle(plant, cfg, "nedc", dt=0.1)
+    corrected = soc_corrected_fuel(run.energy, run.distance[0])
+    raw = run.fuel_l_per_100km
+    sign = np.sign(run.energy["battery_chemical"])
+    assert np.all(np.sign(corrected - raw) == sign) and np.all(sign != 0)
+
+
+def test_higher_soc0_moves_equilibria_to_smaller_capacities(plant, vehicle_spec):
+    """Seed Figs 4.12-4.15: the smallest capacity with an equilibrium point (Delta E = 0 at
+    some V_max,PE) falls as the initial SoC rises."""
+    sweep = speed_sweep(vehicle_spec, plant, cycles=("nedc",), strings=[2, 4, 5, 6, 8, 10], soc0=[0.5, 0.6, 0.7],
+                        speeds_kmh=range(26, 37), progress=False)  # fmt: skip
+    v_star = equilibrium_points(sweep)[0]
+    smallest = [sweep.capacity_Ah[np.argmax(np.isfinite(v_star[:, z]))] if np.isfinite(v_star[:, z]).any() else np.inf for z in range(3)]
+    assert smallest[2] < np.inf and smallest[0] >= smallest[1] >= smallest[2] and smallest[0] > smallest[2]
+    # where an equilibrium exists, driving at V* leaves Delta E ~ 0 in the sweep's own terms
+    assert np.nanmax(v_star) < 36 and np.nanmin(v_star) > 26
+
+
+def test_dask_cluster_gives_the_same_sweep(plant, vehicle_spec):
+    """A LocalCluster runs the chunks and returns what the local run returns."""
+    from distributed import Client, LocalCluster
+
+    t, v = resample(load_cycle("nedc"), 0.1)
+    cfg = build_configs(vehicle_spec, 12, n_parallel=np.arange(1, 13.0))
+    local = run_sweep(plant, cfg, v, chunk=5, progress=False)
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster, Client(cluster) as client:
+        remote = run_sweep(plant, cfg, v, chunk=5, scheduler=client, progress=False)
+    for k in ("fuel_mass", "battery_in", "p4_mech"):
+        np.testing.assert_array_equal(local["energy"][k], remote["energy"][k])
+    np.testing.assert_array_equal(local["final"]["soc"], remote["final"]["soc"])
+
+
+def test_sweep_results_are_saved_with_their_inputs(plant, vehicle_spec, tmp_path):
+    sweep = speed_sweep(vehicle_spec, plant, cycles=("nedc",), strings=[2, 4], soc0=[0.6], speeds_kmh=[25, 35], progress=False)
+    path = save_sweep(tmp_path / "s.h5", sweep, spec_text="name: x")
+    with h5py.File(path, "r") as f:
+        g = f["speed_sweep"]
+        np.testing.assert_array_equal(g["capacity"][()], [8.8, 17.6])
+        np.testing.assert_array_equal(g["speed"][()], [25, 35])
+        assert g["recovered"].shape == (1, 2, 1, 2) and g["recovered"].dims[3][0].name.endswith("speed")
+        assert f.attrs["spec_yaml"] == "name: x"
+    assert not list(tmp_path.glob(".*tmp"))

@@ -51,11 +51,14 @@ def fastsim_times(cycle):
     d.update(time_seconds=t.tolist(), speed_meters_per_second=v.tolist(), name="wltc_class3b",
              dist_meters=np.r_[0.0, np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))].tolist())  # fmt: skip
     cyc = fs.Cycle.from_dict(d)
+    params = fs.SimParams.default().to_dict()
+    params["trace_miss_opts"] = "Allow"  # the Prius cannot follow every WLTC peak; time it anyway
+    sim_params = fs.SimParams.from_dict(params)
     out = {}
     for label, name in (("FASTSim 3 conventional (2012 Ford Fusion)", "2012_Ford_Fusion.yaml"),
                         ("FASTSim 3 hybrid (2016 Toyota Prius)", "2016_TOYOTA_Prius_Two.yaml")):  # fmt: skip
         veh = fs.Vehicle.from_resource(name)
-        out[label] = best_of(lambda: fs.SimDrive(veh, cyc).run(), 5)
+        out[label] = best_of(lambda: fs.SimDrive(veh, cyc, sim_params).run(), 5)
     return out
 
 

@@ -41,7 +41,8 @@ def test_zero_order_current_solves_eq_4_3(power, n, soc):
         return  # beyond the pack's largest power: no real current
     i = pack_current(voc, r, power)
     assert voc * i - r * i**2 == pytest.approx(power, abs=1e-6 * max(abs(power), 1.0))
-    assert abs(i) < voc / (2 * r) + 1e-9  # the smaller root
+    if power >= 0:
+        assert i < voc / (2 * r) + 1e-9  # the smaller root (the other is beyond the largest power)
 
 
 def test_soc_agrees_with_coulomb_counting(plant, vehicle_spec):
@@ -58,7 +59,7 @@ def test_soc_agrees_with_coulomb_counting(plant, vehicle_spec):
     i = run.trace["battery_current"]
     np.testing.assert_allclose(np.maximum(i, 0).sum(axis=1) * 0.1 / 3600, e["battery_discharge_Ah_out"], rtol=1e-9)
     np.testing.assert_allclose(np.maximum(-i, 0).sum(axis=1) * 0.1 / 3600, e["battery_charge_Ah_in"], rtol=1e-9)
-    assert np.all(np.abs(run.final["soc"] - 0.6) > 1e-3)  # the battery did work
+    assert np.all(e["battery_discharge_Ah_out"] > 1.0) and np.all(e["battery_charge_Ah_in"] > 1.0)  # the battery did work
 
 
 def _first_limits(plant, spec, **kw):
@@ -118,7 +119,11 @@ def test_simple_hybrid_rules(plant, vehicle_spec):
     tr = {k: v[0] for k, v in run.trace.items()}
     ev = tr["mode"] == MODE_ELECTRIC
     assert ev.sum() > 1000
-    assert np.all(tr["clutch"][ev] == 0) and np.all(tr["fuel_rate"][ev] == 0) and np.all(tr["engine_torque"][ev] == 0)
+    assert np.all(tr["clutch"][ev] == 0) and np.all(tr["engine_torque"][ev] == 0)
+    # no fuel in electric mode but the idle flow while the engine finishes its minimum on-time (2 s)
+    idle = 0.64 * 0.745 / 3600
+    assert np.all((tr["fuel_rate"][ev] == 0) | np.isclose(tr["fuel_rate"][ev], idle, rtol=1e-12))
+    assert np.mean(tr["fuel_rate"][ev] == 0) > 0.8
     assert np.all(tr["v_ref"][ev] <= vehicle_spec.ems.max_electric_speed + 0.5)
     engine = (tr["clutch"] == 1) & (tr["engine_torque"] > 0)
     assert engine.sum() > 1000 and np.all(tr["p4_torque"][engine] <= 0)

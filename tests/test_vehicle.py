@@ -232,7 +232,7 @@ def test_one_source_for_the_stand_in_vehicle(seed_spec):
         (("chassis:", "chassis:\n  mass_kgg: 3"), "chassis.mass_kgg: unknown key (did you mean mass_kg?)"),
         (("mass_kg: 1600", "mass_kg: -5"), "chassis.mass_kg = -5"),
         (("strategy: simple_hybrid", "strategy: blended"), "ems.strategy"),
-        (("n_parallel: 2", "n_parallel: 0"), "battery.n_parallel = 0"),
+        (("n_parallel: 5", "n_parallel: 0"), "battery.n_parallel = 0"),
         (("motor_map: ../../out/seed_48V/maps.h5", "motor_map: nowhere.h5"), "rear_axle.motor_map"),
     ],
 )

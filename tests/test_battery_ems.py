@@ -170,14 +170,16 @@ def test_recovered_energy_saturates_and_the_saturation_grows_with_severity(cap_s
     assert np.all(cap_sweep.reduction > 0)
 
 
-def test_soc_correction_follows_the_net_battery_energy(cap_sweep, plant, vehicle_spec):
-    """The corrected fuel adds fuel for a net discharge and credits a net charge."""
-    cfg = build_configs(vehicle_spec, 2, n_parallel=4.0, soc0=np.array([0.35, 0.85]), max_electric_speed=1e3)
+def test_soc_correction_follows_the_soc_change(cap_sweep, plant, vehicle_spec):
+    """The corrected fuel adds fuel where the SoC fell and credits it where the SoC rose, in
+    proportion to the stored energy; a run that returns to its SoC is (nearly) uncorrected."""
+    cfg = build_configs(vehicle_spec, 2, n_parallel=4.0, soc0=np.array([0.35, 0.85]), max_electric_speed=np.array([1e3, 0.0]))
     run = run_cycle(plant, cfg, "nedc", dt=0.1)
     corrected = soc_corrected_fuel(run.energy, run.distance[0])
-    raw = run.fuel_l_per_100km
-    sign = np.sign(run.energy["battery_chemical"])
-    assert np.all(np.sign(corrected - raw) == sign) and np.all(sign != 0)
+    dsoc = run.final["soc"] - np.array([0.35, 0.85])
+    assert np.all(np.sign(corrected - run.fuel_l_per_100km) == -np.sign(dsoc)) and np.all(np.abs(dsoc) > 0.01)
+    # charge-sustaining chained runs of method 2: the correction is below 0.05 l/100 km
+    assert np.all(np.abs(cap_sweep.fuel_corrected - cap_sweep.fuel) < 0.05)
 
 
 def test_higher_soc0_moves_equilibria_to_smaller_capacities(plant, vehicle_spec):

@@ -35,6 +35,11 @@ to idle or stop, or closes again) are booked separately: spinning the engine up 
 work (with its fuel, at the Willans marginal efficiency), spinning it down is dissipated in
 the clutch and the engine's friction.
 
+The P4 machine is taken to sit behind a decoupler: with no torque asked of it, it is
+disconnected and neither spins nor loses anything (an SPM spinning at 14,000 rpm would
+otherwise need field-weakening current just to stay at zero torque, or brake the car
+uncontrolled; see the thermal report of the design stage).
+
 Conventions: SI units, speeds in rad/s and m/s, torques at the machines' shafts, motoring
 positive. The compiled kernel ``_run_batch`` runs the configurations in parallel
 (``numba.prange``); :func:`simulate` is the Python entry point.
@@ -606,7 +611,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
         drag = _interp1(p.e_w0, p.e_dw, p.e_drag, max(w_in, p.e_idle_speed))
         avail = 1.0 - interrupt
         if electric:
-            t_m = min(_rear_torque_for(i_r, R, eta_r, F_need), tmax_p4)
+            t_m = min(max(_rear_torque_for(i_r, R, eta_r, F_need), tmin_p4), tmax_p4)
         elif not braking:
             if clutch == LOCKED:
                 t_req = _front_torque_for(p, ratio, R, w_in, F_need)

@@ -11,9 +11,10 @@
    a 5-string pack at 600 A, would make an energy balance a net discharge), the exploited
    capacity Q_act, fuel against the conventional car.
 3. **V_max,PE x capacity x SoC0** (Figs 4.10-4.12): the same with electric traction only
-   below V_max,PE; a run whose SoC falls to the start of the traction derating (30 %) is
-   dropped, as the seed drops runs that reach the minimum SoC (V_max,PE is then no longer
-   guaranteed).
+   below V_max,PE, three chained cycles from SoC0 and their energies per cycle (SoC0 must
+   matter, so no "last minus previous" here); a run whose SoC falls to the start of the
+   traction derating (30 %) is dropped, as the seed drops runs that reach the minimum SoC
+   (V_max,PE is then no longer guaranteed).
 4. **Equilibrium points** p* = (Q*, SoC0*, V*) where recovered = consumed energy (Delta E =
    0), found by linear interpolation in V_max,PE between the sweep's speeds (Figs
    4.13-4.15), and the cycle x speed matrix of Delta SoC (eq 4.23).
@@ -30,7 +31,8 @@ import numpy as np
 
 from ..battery import CELL_4AH4_NMC
 from ..cycles import load_cycle
-from ..engine import GASOLINE_DENSITY
+from ..engine import ENGINE_1_4_TURBO, GASOLINE_DENSITY, GASOLINE_LHV
+from ..gearbox import GEARBOX_6AMT
 from ..model import CONVENTIONAL, SIMPLE_HYBRID
 from ..run import resample
 from ..spec import VehicleSpec, build_configs, build_plant
@@ -84,26 +86,34 @@ def recoverable_energy(spec: VehicleSpec, cycle: str, dt: float = 0.1) -> dict:
 
 
 # ------------------------------------------------------------------ runs of chained cycles
-def _chained(plant, cfg, cycle, dt, scheduler, progress, label):
-    """Three chained cycles; returns (last-cycle energies, final states, distance of one cycle)."""
+def _chained(plant, cfg, cycle, dt, scheduler, progress, label, whole=False):
+    """Three chained cycles; returns (energies of the last cycle, or of the whole run with
+    ``whole``; final states; distance of one cycle)."""
     cyc = load_cycle(cycle)
     t, v = resample(cyc, dt, repeat=3)
-    snap = round(2 * (cyc.time[-1] - cyc.time[0]) / dt)
+    snap = -1 if whole else round(2 * (cyc.time[-1] - cyc.time[0]) / dt)
     res = run_sweep(plant, cfg, v, dt=dt, snapshot_step=snap, scheduler=scheduler, progress=progress, label=label)
+    if whole:
+        return dict(res["energy"]), res["final"], float(np.trapezoid(v, t)) / 3
     last = {k: res["energy"][k] - res["snapshot"][k] for k in res["energy"] if k not in ("driver_max_error",)}
     distance = float(np.trapezoid(v, t)) / 3
     return last, res["final"], distance
 
 
 def soc_corrected_fuel(last: dict, distance: float) -> np.ndarray:
-    """Fuel [l/100 km] of a run corrected for its battery's net energy (stated method, in the
-    spirit of ISO 23274 / SAE J1711's linear correction): the net chemical energy drawn from
-    the cells, int V_oc I, is charged at the engine's own average brake efficiency on that
-    run (engine work / fuel energy), i.e. it costs the fuel the engine would have burnt to
-    give it back. A negative net draw (the battery ended fuller) is credited the same way."""
-    fuel_e = np.maximum(last["fuel_energy"], 1.0)
-    eta = np.clip(last["engine_traction_work"] / fuel_e, 0.15, 0.45)  # bounded: a near-idle run has no meaningful average
-    corrected_kg = last["fuel_mass"] + last["battery_chemical"] / (eta * fuel_e / np.maximum(last["fuel_mass"], 1e-12))
+    """Fuel [l/100 km] of a run corrected for the energy its cells gave or took (stated
+    method, in the spirit of ISO 23274 / SAE J1711's linear correction).
+
+    The net stored energy drawn, E = battery_out - battery_in (V_oc times the charge of eq
+    4.2, so it is zero exactly when the SoC returns), is charged at the marginal cost of the
+    engine making it: a P4 car can only recharge through the road, so the chain is the
+    engine's Willans efficiency (the slope of its fuel map), the front gearbox, and the run's
+    own wheel-to-cell efficiency when regenerating (battery_in / |rear-wheel braking work|).
+    A net charge (E < 0) is credited the same way."""
+    net = last["battery_out"] - last["battery_in"]
+    wheel_to_cell = np.clip(last["battery_in"] / np.maximum(-last["wheels_rear_neg"], 1.0), 0.3, 1.0)
+    chain = ENGINE_1_4_TURBO.willans_efficiency * GEARBOX_6AMT.eta_mesh * GEARBOX_6AMT.eta_final * wheel_to_cell
+    corrected_kg = last["fuel_mass"] + net / (chain * GASOLINE_LHV)  # kg = J / (J/kg)
     return corrected_kg / GASOLINE_DENSITY / (distance / 1e5)
 
 
@@ -196,19 +206,25 @@ class SpeedSweep:
 
 def speed_sweep(spec: VehicleSpec, plant=None, cycles=SIZING_CYCLES, strings=STRINGS, soc0=SOC0, speeds_kmh=SPEEDS_KMH,
                 dt: float = 0.1, scheduler=None, progress: bool = True) -> SpeedSweep:  # fmt: skip
-    """Method 3 (seed 4.4.3): every (capacity, SoC0, V_max,PE) on every cycle, three chained."""
+    """Method 3 (seed 4.4.3): every (capacity, SoC0, V_max,PE) on every cycle.
+
+    Three chained cycles from SoC0 (the sweep the issue defines); unlike method 2 the
+    energies are those of the whole run from SoC0, per cycle (the seed's Delta E "over an
+    NEDC cycle" from a stated SoC0, Figs 4.12 and 4.14: SoC0 must matter, and a battery that
+    fills up shows the plateau of Fig 4.12). Delta SoC is end minus SoC0, per cycle."""
     plant = plant or build_plant(spec)
     S, Z, V = np.meshgrid(np.asarray(strings, float), np.asarray(soc0, float), np.asarray(speeds_kmh, float) / 3.6, indexing="ij")
     cfg = _hybrid(spec, S.size, n_parallel=S.ravel(), soc0=Z.ravel(), max_electric_speed=V.ravel())
     shape = (len(cycles), *S.shape)
     arrays = {k: np.empty(shape) for k in ("recovered", "consumed", "delta_soc", "soc_min", "fuel_corrected")}
     for c, name in enumerate(cycles):
-        last, final, dist = _chained(plant, cfg, name, dt, scheduler, progress, f"V_max,PE sweep {name}")
-        arrays["recovered"][c] = last["battery_in"].reshape(S.shape)
-        arrays["consumed"][c] = last["battery_out"].reshape(S.shape)
-        arrays["delta_soc"][c] = (final["soc"] - final["soc_at_snapshot"]).reshape(S.shape)
+        whole, final, dist = _chained(plant, cfg, name, dt, scheduler, progress, f"V_max,PE sweep {name}", whole=True)
+        per = {k: v / 3 for k, v in whole.items()}
+        arrays["recovered"][c] = per["battery_in"].reshape(S.shape)
+        arrays["consumed"][c] = per["battery_out"].reshape(S.shape)
+        arrays["delta_soc"][c] = ((final["soc"] - Z.ravel()) / 3).reshape(S.shape)
         arrays["soc_min"][c] = final["soc_min"].reshape(S.shape)
-        arrays["fuel_corrected"][c] = soc_corrected_fuel(last, dist).reshape(S.shape)
+        arrays["fuel_corrected"][c] = soc_corrected_fuel(per, dist).reshape(S.shape)
     return SpeedSweep(tuple(cycles), np.asarray(strings, float) * CELL_4AH4_NMC.capacity_Ah, np.asarray(soc0, float),
                       np.asarray(speeds_kmh, float), **arrays, inputs={"dt": dt})  # fmt: skip
 
@@ -231,15 +247,16 @@ def equilibrium_points(sweep: SpeedSweep) -> np.ndarray:
 
 
 def delta_soc_matrix(spec: VehicleSpec, plant, cycles, strings: float, soc0: float, speeds_kmh, dt: float = 0.1) -> np.ndarray:
-    """Eq 4.23: Delta SoC [-] of the last of three chained cycles, for every cycle (rows) run
-    with every cycle's equilibrium speed (columns), at one capacity and SoC0."""
+    """Eq 4.23: Delta SoC [-] per cycle (three chained from SoC0, as in :func:`speed_sweep`),
+    for every cycle (rows) run with every cycle's equilibrium speed (columns), at one
+    capacity and SoC0."""
     plant = plant or build_plant(spec)
     speeds = np.asarray(speeds_kmh, float)
     cfg = _hybrid(spec, len(speeds), n_parallel=float(strings), soc0=soc0, max_electric_speed=np.nan_to_num(speeds) / 3.6)
     rows = []
     for name in cycles:
-        _, final, _ = _chained(plant, cfg, name, dt, None, False, name)
-        rows.append(final["soc"] - final["soc_at_snapshot"])
+        _, final, _ = _chained(plant, cfg, name, dt, None, False, name, whole=True)
+        rows.append((final["soc"] - soc0) / 3)  # per cycle, from SoC0, as the sweep that gave V*
     return np.array(rows)
 
 

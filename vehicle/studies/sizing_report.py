@@ -115,7 +115,7 @@ def write_sizing_report(res: dict, out, spec_text: str = "", plots: bool = True)
             f"SoC0 {100 * z:.0f} % → {'none' if not np.isfinite(q) else f'{q:.1f} Ah'}" for z, q in zip(sweep.soc0, smallest)), ""]  # fmt: skip
     if res["matrix"] is not None:
         L += [f"## Delta SoC matrix (eq 4.23) at Q* = {res['q_star']:.1f} Ah, SoC0* = {100 * res['soc0_star']:.0f} %", "",
-              "Rows: the cycle driven; columns: the equilibrium speed of the cycle named. Delta SoC of the last of three chained cycles [%].", "",
+              "Rows: the cycle driven; columns: the equilibrium speed of the cycle named. Delta SoC per cycle over three chained cycles from SoC0* [%].", "",
               "| driven \\ V* of | " + " | ".join(f"{NAMES.get(c, c)} ({v:.1f} km/h)" for c, v in zip(cycles, v_star[:, int(np.argmax(sweep.capacity_Ah >= res['q_star'])), -1])) + " |",
               "|---|" + "---|" * len(cycles)]  # fmt: skip
         for i, c in enumerate(cycles):

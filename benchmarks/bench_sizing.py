@@ -8,29 +8,16 @@ this kind. Run: python benchmarks/bench_sizing.py
 
 from __future__ import annotations
 
-import tempfile
 import time
-from pathlib import Path
 
-from motor_design.pipeline import run_design
-from motor_design.spec import load_spec
-from maps.io import write_map_file
-from vehicle.spec import build_plant, load_vehicle_spec
-from vehicle.studies.battery_sizing import speed_sweep
+from bench_vehicle import fastsim_times, seed_vehicle  # same folder
 
-from bench_vehicle import fastsim_times  # noqa: E402  (same folder)
 from vehicle.cycles import load_cycle
-
-ROOT = Path(__file__).resolve().parents[1]
+from vehicle.studies.battery_sizing import speed_sweep
 
 
 def main():
-    with tempfile.TemporaryDirectory() as tmp:
-        spec, text = load_spec(ROOT / "examples" / "seed_48V.yaml")
-        path = write_map_file(Path(tmp) / "maps.h5", run_design(spec, text).maps, text, "bench")
-        v = load_vehicle_spec(ROOT / "examples" / "vehicle" / "c_suv_p4.yaml")
-        v = v.model_copy(update={"rear_axle": v.rear_axle.model_copy(update={"motor_map": str(path)})})
-        plant = build_plant(v)
+    v, plant = seed_vehicle()
     speed_sweep(v, plant, cycles=("nedc",), strings=[1], soc0=[0.5], speeds_kmh=[20], progress=False)  # compile
     t0 = time.perf_counter()
     sweep = speed_sweep(v, plant, progress=False)

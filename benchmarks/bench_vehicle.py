@@ -62,13 +62,18 @@ def fastsim_times(cycle):
     return out
 
 
-def main():
+def seed_vehicle():
+    """The shipped vehicle with the seed machine's map file (designed here) and its plant."""
     with tempfile.TemporaryDirectory() as tmp:
         spec, text = load_spec(ROOT / "examples" / "seed_48V.yaml")
         maps_path = write_map_file(Path(tmp) / "maps.h5", run_design(spec, text).maps, text, "bench")
         v_spec = load_vehicle_spec(ROOT / "examples" / "vehicle" / "c_suv_p4.yaml")
         v_spec = v_spec.model_copy(update={"rear_axle": v_spec.rear_axle.model_copy(update={"motor_map": str(maps_path)})})
-        plant = build_plant(v_spec)
+        return v_spec, build_plant(v_spec)
+
+
+def main():
+    v_spec, plant = seed_vehicle()
     cycle = load_cycle("wltc_class3b")
     rows = {}
     for dt in (0.1, 1.0):

@@ -152,6 +152,23 @@ def _nearest(values, wanted):
     return [int(np.argmin(np.abs(np.asarray(values) - w))) for w in wanted]
 
 
+def _panel(ax, study, against, i, prefix):
+    title = f"-{study.decelerations[i]:g} m/s$^2$" if against == "speed" else f"{study.speeds_kmh[i]:g} km/h"
+    ax.set_title(prefix + title, fontsize=9)
+    ax.set_ylabel("energy [kJ]")
+    ax.grid(alpha=0.3)
+
+
+def _finish(fig, axes, against, path):
+    import matplotlib.pyplot as plt
+
+    np.atleast_1d(axes)[0].legend(fontsize=7)
+    np.atleast_1d(axes)[-1].set_xlabel("initial speed [km/h]" if against == "speed" else "deceleration [m/s$^2$]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+
+
 def _energy_figure(study, arch, against, picks, path):
     import matplotlib.pyplot as plt
 
@@ -173,15 +190,8 @@ def _energy_figure(study, arch, against, picks, path):
                 ax.plot(study.speeds_kmh, y[:, i] / 1e3, style, label=label)
             else:
                 ax.plot(study.decelerations, y[i, :] / 1e3, style, label=label)
-        title = f"-{study.decelerations[i]:g} m/s$^2$" if against == "speed" else f"{study.speeds_kmh[i]:g} km/h"
-        ax.set_title(f"{LABELS[arch]}: {title}", fontsize=9)
-        ax.set_ylabel("energy [kJ]")
-        ax.grid(alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=7)
-    np.atleast_1d(axes)[-1].set_xlabel("initial speed [km/h]" if against == "speed" else "deceleration [m/s$^2$]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+        _panel(ax, study, against, i, f"{LABELS[arch]}: ")
+    _finish(fig, axes, against, path)
 
 
 def _shares_figure(study, arch, picks, path):
@@ -219,15 +229,8 @@ def _comparison_figure(study, against, picks, path):
         for arch in ("p4_open", "p4_closed", "p1f"):
             y = np.where(study.followed[arch], study.at_motor(arch), np.nan)[sel]
             ax.plot(x, y / 1e3, styles[arch], ms=3, label=f"at the {LABELS[arch]} machine")
-        title = f"-{study.decelerations[i]:g} m/s$^2$" if against == "speed" else f"{study.speeds_kmh[i]:g} km/h"
-        ax.set_title(title, fontsize=9)
-        ax.set_ylabel("energy [kJ]")
-        ax.grid(alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=7)
-    np.atleast_1d(axes)[-1].set_xlabel("initial speed [km/h]" if against == "speed" else "deceleration [m/s$^2$]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+        _panel(ax, study, against, i, "")
+    _finish(fig, axes, against, path)
 
 
 def write_braking_report(study: BrakingStudy, out: Path, plots: bool = True) -> list[Path]:

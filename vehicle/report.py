@@ -48,8 +48,8 @@ def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool 
         written.append(atomic_write_text(out / f"trace_{run.cycle}.csv", trace_csv))
         if plots:
             written.append(_history_figure(run, spec, out / f"fig_4_9_history_{run.cycle}.png"))
-    md += ["", "SoC-corrected: the run's net battery energy (int V_oc I) charged at the engine's average brake "
-           "efficiency on that run (vehicle.studies.battery_sizing.soc_corrected_fuel); the comparison uses it. "
+    md += ["", "SoC-corrected: the run's net stored-energy change charged at the marginal efficiency of making it "
+           "with the engine through the road and the P4 (vehicle.studies.battery_sizing.soc_corrected_fuel); the comparison uses it. "
            "Chain the cycle (--repeat 3) for a charge-sustaining run.", "", "Energy terms (work in: " + ", ".join(SOURCES) + "; stored and dissipated: " + ", ".join(SINKS) + ") are in "
            "`energy.csv`; the time histories (1 s samples) in `trace_<cycle>.csv`.", ""]  # fmt: skip
     written.append(atomic_write_text(out / "energy.csv", "cycle,car," + ",".join(ENERGY_TERMS) + "\n" + "\n".join(",".join(r) for r in rows) + "\n"))

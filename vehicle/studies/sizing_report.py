@@ -96,8 +96,8 @@ def write_sizing_report(res: dict, out, spec_text: str = "", plots: bool = True)
         L.append(f"| {NAMES.get(c, c)} Delta SoC [%] | " + " | ".join(f"{100 * x:+.2f}" for x in cap.delta_soc[i]) + " |")
     L += ["", "Conventional car (same engine, gearbox and driver, no start and stop): "
           + ", ".join(f"{NAMES.get(c, c)} {f:.2f} l/100 km" for c, f in zip(cycles, cap.fuel_conventional)) + ".",
-          "Fuel of the hybrid is corrected for the last cycle's net battery energy at the engine's average efficiency "
-          "(`vehicle.studies.battery_sizing.soc_corrected_fuel`).", "",
+          "Fuel of the hybrid is corrected for the last cycle's net stored-energy change at the marginal efficiency of "
+          "making it with the engine through the road and the P4 (`vehicle.studies.battery_sizing.soc_corrected_fuel`).", "",
           "Capacity where the recovered energy reaches 95 % of its maximum: "
           + ", ".join(f"{NAMES.get(c, c)} {q:.1f} Ah" for c, q in zip(cycles, sat)) + ".", ""]  # fmt: skip
     v_star = res["v_star"]

@@ -218,3 +218,22 @@ def test_sweep_results_are_saved_with_their_inputs(plant, vehicle_spec, tmp_path
         assert g["recovered"].shape == (1, 2, 1, 2) and g["recovered"].dims[3][0].name.endswith("speed")
         assert f.attrs["spec_yaml"] == "name: x"
     assert not list(tmp_path.glob(".*tmp"))
+
+
+def test_envelope_follows_the_battery_voltage(plant, vehicle_spec):
+    """Above base speed the torque limit scales with the DC voltage (w psi <= V): a nearly
+    empty pack (lower V_oc) gives less torque at 100 km/h than a full one, in proportion to
+    the voltage to within 15 % (the map's envelope is interpolated at w V_map / V); at 10
+    km/h (below base speed) the limit does not depend on it."""
+    from vehicle.battery import ocv_nmc_graphite
+
+    def limit(kmh, soc):
+        cfg = build_configs(vehicle_spec, 1, n_parallel=30.0, soc0=soc)
+        res = simulate(plant, cfg, np.full(21, kmh / 3.6), dt=0.1, record=True)
+        return res.trace["p4_torque_limit_max"][0, 10], res.trace["battery_voltage"][0, 9]
+
+    (t_lo, v_lo), (t_hi, v_hi) = limit(100, 0.35), limit(100, 0.78)
+    assert t_lo < t_hi
+    assert (t_hi / t_lo) == pytest.approx(v_hi / v_lo, rel=0.15)
+    assert limit(10, 0.35)[0] == pytest.approx(limit(10, 0.78)[0], rel=1e-4)  # the envelope is flat there to 1e-5
+    assert ocv_nmc_graphite(0.78) > ocv_nmc_graphite(0.35)

@@ -444,6 +444,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
     rise_w = c.motor_rise0[j]
     rise_m = 0.0
     t_batt = c.battery_temperature0[j]
+    v_bus = p.m_vdc  # battery terminal voltage of the last step (the P4 inverter's DC link)
     engine_on = not (c.start_stop[j] > 0.5 and v <= 0.0)
     engine_on_time = 0.0
     w_e_prev = max(v / R * p.g_ratios[gear - 1] * p.g_final, p.e_idle_speed) if engine_on else 0.0
@@ -511,8 +512,12 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
                 tmax_p4 = 1e12
                 tmin_p4 = -1e12
             elif w_m <= p.m_speed_max:
-                tmax_p4 = _interp1(p.m_w0, p.m_dw, p.m_tmax, w_m)
-                tmin_p4 = _interp1(p.m_w0, p.m_dw, p.m_tmin, w_m)
+                # the map's envelope is at its own DC voltage; with the battery modelled the
+                # voltage limit is on w psi <= V, so the envelope at V is the map's at the
+                # speed w V_map / V (exact for R_s = 0; the seed machine has R I / V = 0.05)
+                w_env = w_m * p.m_vdc / v_bus if strategy == SIMPLE_HYBRID else w_m
+                tmax_p4 = _interp1(p.m_w0, p.m_dw, p.m_tmax, w_env)
+                tmin_p4 = _interp1(p.m_w0, p.m_dw, p.m_tmin, w_env)
             if strategy == SIMPLE_HYBRID and not ideal_p4:
                 # battery current limits at this SoC, as DC-link currents of the P4 inverter
                 # (only the side the step needs, both when recording)
@@ -785,6 +790,7 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
             r_pack = r_dis if p_bus >= 0 else _interp1(p.c_soc0, p.c_dsoc, p.c_r_chg, soc) * p.c_series / n_par
             i_b = _battery_current(voc, r_pack, p_bus)
             v_b = voc - r_pack * i_b
+            v_bus = max(v_b, 0.5 * voc)
             energy[j, _E.aux_electric] += aux * dt
             energy[j, _E.battery_chemical] += voc * i_b * dt
             energy[j, _E.battery_loss] += r_pack * i_b * i_b * dt

@@ -81,8 +81,8 @@ def main():
         one = build_configs(v_spec, 1)
         many = build_configs(v_spec, 256, n_parallel=np.arange(256) % 10 + 1.0, soc0=0.4 + 0.3 * (np.arange(256) % 4) / 3)
         simulate(plant, one, v, dt=dt)  # compile (cached on disk after the first run)
-        rows[f"ours, P4 hybrid, dt = {dt:g} s, one run"] = best_of(lambda: simulate(plant, one, v, dt=dt))
-        rows[f"ours, P4 hybrid, dt = {dt:g} s, per run in a batch of 256"] = best_of(lambda: simulate(plant, many, v, dt=dt), 3) / 256
+        rows[f"ours, P4 hybrid, dt = {dt:g} s, one run"] = best_of(lambda v=v, dt=dt: simulate(plant, one, v, dt=dt))
+        rows[f"ours, P4 hybrid, dt = {dt:g} s, per run in a batch of 256"] = best_of(lambda v=v, dt=dt, many=many: simulate(plant, many, v, dt=dt), 3) / 256
     rows.update(fastsim_times(cycle))
     ref = rows.get("FASTSim 3 hybrid (2016 Toyota Prius)")
     print(f"WLTC class 3b ({cycle.duration:.0f} s)")

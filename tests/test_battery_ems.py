@@ -7,12 +7,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vehicle.battery import CELL_4AH4_NMC, ocv_nmc_graphite, pack_current
+from vehicle.cycles import load_cycle
 from vehicle.model import MODE_ELECTRIC, simulate
 from vehicle.run import resample, run_cycle
-from vehicle.cycles import load_cycle
 from vehicle.spec import build_configs, build_plant
 from vehicle.studies.battery_sizing import (
-    capacity_sweep, equilibrium_points, recoverable_energy, save_sweep, soc_corrected_fuel, speed_sweep,
+    capacity_sweep,
+    equilibrium_points,
+    recoverable_energy,
+    save_sweep,
+    soc_corrected_fuel,
+    speed_sweep,
 )  # fmt: skip
 from vehicle.studies.sizing_report import saturation_capacity
 from vehicle.sweep import run_sweep
@@ -198,7 +203,7 @@ def test_dask_cluster_gives_the_same_sweep(plant, vehicle_spec):
     """A LocalCluster runs the chunks and returns what the local run returns."""
     from distributed import Client, LocalCluster
 
-    t, v = resample(load_cycle("nedc"), 0.1)
+    _t, v = resample(load_cycle("nedc"), 0.1)
     cfg = build_configs(vehicle_spec, 12, n_parallel=np.arange(1, 13.0))
     local = run_sweep(plant, cfg, v, chunk=5, progress=False)
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster, Client(cluster) as client:

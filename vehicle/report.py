@@ -24,10 +24,10 @@ def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool 
     # the baseline: the same car without its machine and without start and stop
     cfg = build_configs(spec, 2, strategy=np.array([_strategy_code(spec), 0.0]), start_stop=np.array([float(spec.ems.start_stop), 0.0]))
     dt = spec.time_step
-    every = max(int(round(1.0 / dt)), 1)
+    every = max(round(1.0 / dt), 1)
     written, rows, md = [], [], []
-    md += [f"# {spec.name}: cycle runs", "", f"Strategy `{spec.ems.strategy}` against the conventional car (same engine, "
-           "gearbox, driver). Energies in kJ. Balance: work in minus stored and dissipated, over the traction energy.", "",
+    md += [f"# {spec.name}: cycle runs", "", (f"Strategy `{spec.ems.strategy}` against the conventional car (same engine, "
+           "gearbox, driver). Energies in kJ. Balance: work in minus stored and dissipated, over the traction energy."), "",
            "| cycle | car | fuel [l/100 km] | SoC-corrected | vs conventional | SoC end - start | regen at DC [kJ] | RMS / max speed error [km/h] | balance |",
            "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for name in cycles:
@@ -48,9 +48,9 @@ def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool 
         written.append(atomic_write_text(out / f"trace_{run.cycle}.csv", trace_csv))
         if plots:
             written.append(_history_figure(run, spec, out / f"fig_4_9_history_{run.cycle}.png"))
-    md += ["", "SoC-corrected: the run's net stored-energy change charged at the marginal efficiency of making it "
+    md += ["", ("SoC-corrected: the run's net stored-energy change charged at the marginal efficiency of making it "
            "with the engine through the road and the P4 (vehicle.studies.battery_sizing.soc_corrected_fuel); the comparison uses it. "
-           "Chain the cycle (--repeat 3) for a charge-sustaining run.", "", "Energy terms (work in: " + ", ".join(SOURCES) + "; stored and dissipated: " + ", ".join(SINKS) + ") are in "
+           "Chain the cycle (--repeat 3) for a charge-sustaining run."), "", "Energy terms (work in: " + ", ".join(SOURCES) + "; stored and dissipated: " + ", ".join(SINKS) + ") are in "
            "`energy.csv`; the time histories (1 s samples) in `trace_<cycle>.csv`.", ""]  # fmt: skip
     written.append(atomic_write_text(out / "energy.csv", "cycle,car," + ",".join(ENERGY_TERMS) + "\n" + "\n".join(",".join(r) for r in rows) + "\n"))
     written.append(atomic_write_text(out / "report.md", "\n".join(md) + "\n"))

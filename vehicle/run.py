@@ -33,7 +33,7 @@ def resample(cycle: DriveCycle, dt: float, repeat: int = 1) -> tuple[np.ndarray,
     period = t0[-1]
     t = np.concatenate([t0[:-1] + r * period for r in range(repeat)] + [[repeat * period]])
     v = np.concatenate([cycle.speed[:-1]] * repeat + [cycle.speed[-1:]])  # DriveCycle speeds are m/s
-    n = int(round(t[-1] / dt))
+    n = round(t[-1] / dt)
     grid = np.arange(n + 1) * dt
     return grid, np.interp(grid, t, v)
 

@@ -226,18 +226,18 @@ def build_configs(spec: VehicleSpec, n: int = 1, **overrides) -> Configs:
     """``n`` configurations of this vehicle; keyword overrides (scalars or arrays of
     length n) set any :class:`~vehicle.model.Configs` field, ``strategy`` also by name."""
     ch, ems = spec.chassis, spec.ems
-    base = dict(
-        mass=ch.mass, f0=ch.road_load_f0, f1=ch.road_load_f1, f2=ch.road_load_f2, radius=ch.rolling_radius,
-        wheel_inertia=ch.wheel_inertia, wheelbase=ch.wheelbase, cg_to_front=ch.cg_to_front, cg_height=ch.cg_height,
-        friction=ch.friction, brake_split_rear=ch.brake_split_rear, rear_ratio=spec.rear_axle.ratio,
-        rear_eta=spec.rear_axle.efficiency, strategy=STRATEGIES[ems.strategy], friction_brakes=1.0,
-        clutch_open_braking=float(ems.clutch_open_braking), throttle_in_braking=1.0, start_stop=float(ems.start_stop),
-        ideal_p4=float(spec.rear_axle.motor_map == "ideal"), ideal_p1f=float(spec.p1f.ideal),
-        max_electric_speed=ems.max_electric_speed, n_parallel=float(spec.battery.n_parallel),
-        soc0=spec.battery.soc_initial, aux_power=ems.aux_power, kp=spec.driver.kp, ki=spec.driver.ki,
-        coolant_temperature=spec.coolant_temperature, battery_temperature0=spec.battery.temperature, motor_rise0=0.0,
-        track_above=0.0, traction_allowed=1.0,
-    )  # fmt: skip
+    base = {
+        "mass": ch.mass, "f0": ch.road_load_f0, "f1": ch.road_load_f1, "f2": ch.road_load_f2, "radius": ch.rolling_radius,
+        "wheel_inertia": ch.wheel_inertia, "wheelbase": ch.wheelbase, "cg_to_front": ch.cg_to_front, "cg_height": ch.cg_height,
+        "friction": ch.friction, "brake_split_rear": ch.brake_split_rear, "rear_ratio": spec.rear_axle.ratio,
+        "rear_eta": spec.rear_axle.efficiency, "strategy": STRATEGIES[ems.strategy], "friction_brakes": 1.0,
+        "clutch_open_braking": float(ems.clutch_open_braking), "throttle_in_braking": 1.0, "start_stop": float(ems.start_stop),
+        "ideal_p4": float(spec.rear_axle.motor_map == "ideal"), "ideal_p1f": float(spec.p1f.ideal),
+        "max_electric_speed": ems.max_electric_speed, "n_parallel": float(spec.battery.n_parallel),
+        "soc0": spec.battery.soc_initial, "aux_power": ems.aux_power, "kp": spec.driver.kp, "ki": spec.driver.ki,
+        "coolant_temperature": spec.coolant_temperature, "battery_temperature0": spec.battery.temperature, "motor_rise0": 0.0,
+        "track_above": 0.0, "traction_allowed": 1.0,
+    }  # fmt: skip
     unknown = set(overrides) - set(Configs._fields)
     if unknown:
         raise SpecError(f"unknown configuration field(s) {sorted(unknown)}; allowed: {', '.join(Configs._fields)}")

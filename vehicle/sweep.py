@@ -13,7 +13,7 @@ import numpy as np
 
 from .model import Configs, Plant, simulate
 
-__all__ = ["run_sweep", "concat_configs"]
+__all__ = ["concat_configs", "run_sweep"]
 
 
 def concat_configs(*configs: Configs) -> Configs:

@@ -39,8 +39,17 @@ from ..spec import VehicleSpec, build_configs, build_plant
 from ..sweep import concat_configs, run_sweep
 
 __all__ = [
-    "SIZING_CYCLES", "recoverable_energy", "capacity_sweep", "speed_sweep", "equilibrium_points", "delta_soc_matrix",
-    "SpeedSweep", "CapacitySweep", "save_sweep", "nominal_voltage", "soc_corrected_fuel",
+    "SIZING_CYCLES",
+    "CapacitySweep",
+    "SpeedSweep",
+    "capacity_sweep",
+    "delta_soc_matrix",
+    "equilibrium_points",
+    "nominal_voltage",
+    "recoverable_energy",
+    "save_sweep",
+    "soc_corrected_fuel",
+    "speed_sweep",
 ]  # fmt: skip
 
 SIZING_CYCLES = ("nedc", "ftp75", "wltc_class3b", "artemis")  # seed 4.4, in rising severity

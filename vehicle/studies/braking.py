@@ -121,9 +121,9 @@ def run_braking_study(spec: VehicleSpec, speeds_kmh=DEFAULT_SPEEDS_KMH, decelera
     n = ref.shape[0]
     plant = build_plant(spec, motor=ideal_motor_tables() if ideal_machines and motor is None else motor)
     cases = {
-        "p1f": dict(strategy=P1F_REGEN, clutch_open_braking=0.0),
-        "p4_closed": dict(strategy=P4_REGEN, clutch_open_braking=0.0),
-        "p4_open": dict(strategy=P4_REGEN, clutch_open_braking=1.0),
+        "p1f": {"strategy": P1F_REGEN, "clutch_open_braking": 0.0},
+        "p4_closed": {"strategy": P4_REGEN, "clutch_open_braking": 0.0},
+        "p4_open": {"strategy": P4_REGEN, "clutch_open_braking": 1.0},
     }
     # followed: within 2 km/h while the reference is above 10 km/h (below about 5 km/h the
     # clutch must open in first gear, and without friction brakes the P1f car then coasts)
@@ -248,9 +248,9 @@ def write_braking_report(study: BrakingStudy, out: Path, plots: bool = True) -> 
                 rows.append(f"{arch},{V:g},{a:g},{study.kinetic[i, k] / 1e3:.4f},{study.at_motor(arch)[i, k] / 1e3:.4f},{frac[i, k]:.5f},{int(study.followed[arch][i, k])}")
     written.append(atomic_write_text(out / "braking_study.csv", "\n".join(rows) + "\n"))
     lines = ["# Regenerative braking: energy reaching the machine / kinetic energy (seed 2.3)", "",
-             "Braking ramps to rest without friction brakes; machines lossless (seed 2.3). "
+             ("Braking ramps to rest without friction brakes; machines lossless (seed 2.3). "
              "A dash: the ramp could not be followed within 2 km/h without engine traction (belt slip, or road load "
-             "and engine drag decelerating more than the ramp).", ""]  # fmt: skip
+             "and engine drag decelerating more than the ramp)."), ""]  # fmt: skip
     for arch in ARCHITECTURES:
         frac = study.recovered_fraction(arch)
         lines += [f"## {LABELS[arch]}", "", "| V0 [km/h] | " + " | ".join(f"-{a:g} m/s²" for a in study.decelerations) + " |",
@@ -291,8 +291,8 @@ def _ordering_lines(study: BrakingStudy) -> list[str]:
     ok = study.followed["p1f"]
     better = (p1f > closed) & ok
     lines = ["## The seed's ordering, checked", "",
-             f"- P4 with the clutch open recovers more than with it closed at every point: "
-             f"{'yes' if np.all(open_ > closed) else 'no'} (smallest margin {np.min((open_ - closed) / study.kinetic) * 100:.1f} % of E_v)."]  # fmt: skip
+             (f"- P4 with the clutch open recovers more than with it closed at every point: "
+             f"{'yes' if np.all(open_ > closed) else 'no'} (smallest margin {np.min((open_ - closed) / study.kinetic) * 100:.1f} % of E_v).")]  # fmt: skip
     if better.any():
         i, k = np.nonzero(better)
         pts = ", ".join(f"{study.speeds_kmh[a]:g} km/h at -{study.decelerations[b]:g}" for a, b in zip(i, k))

@@ -9,11 +9,17 @@ import numpy as np
 from maps.atomic import atomic_path, atomic_write_text
 
 from .battery_sizing import (
-    SIZING_CYCLES, CapacitySweep, SpeedSweep, delta_soc_matrix, equilibrium_points, nominal_voltage, recoverable_energy,
+    SIZING_CYCLES,
+    CapacitySweep,
+    SpeedSweep,
+    delta_soc_matrix,
+    equilibrium_points,
+    nominal_voltage,
+    recoverable_energy,
     save_sweep,
 )  # fmt: skip
 
-__all__ = ["run_sizing_study", "write_sizing_report", "saturation_capacity"]
+__all__ = ["run_sizing_study", "saturation_capacity", "write_sizing_report"]
 
 NAMES = {"nedc": "NEDC", "ftp75": "FTP-75", "wltc_class3b": "WLTC", "artemis": "Artemis U+R"}
 
@@ -36,8 +42,8 @@ def saturation_capacity(cap: CapacitySweep, fraction: float = 0.95) -> np.ndarra
 def run_sizing_study(spec, plant=None, cycles=SIZING_CYCLES, strings=None, soc0=None, speeds_kmh=None, dt=0.1,
                      scheduler=None, progress=True):  # fmt: skip
     """Methods 1-4 on ``cycles``; returns a dict of results."""
-    from . import battery_sizing as bs
     from ..spec import build_plant
+    from . import battery_sizing as bs
 
     plant = plant or build_plant(spec)
     strings = bs.STRINGS if strings is None else np.asarray(strings, float)
@@ -85,8 +91,8 @@ def write_sizing_report(res: dict, out, spec_text: str = "", plots: bool = True)
         m = res["method1"][c]
         L.append(f"| {NAMES.get(c, c)} | {m['kin_plus'] / 1e3:.0f} | {m['res_plus'] / 1e3:.0f} | {m['res_minus'] / 1e3:.0f} | "
                  f"{m['reg_pot'] / 1e3:.0f} | {m['capacity_Ah']:.1f} | {m['braking'] / 1e3:.0f} | {m['capacity_braking_Ah']:.1f} |")  # fmt: skip
-    L += ["", "Eq 4.17 subtracts all resistance work of the deceleration phases, including the slow coasting parts the "
-          "resistances alone decelerate; the braking energy at the tyres counts only what brakes must absorb.", "",
+    L += ["", ("Eq 4.17 subtracts all resistance work of the deceleration phases, including the slow coasting parts the "
+          "resistances alone decelerate; the braking energy at the tyres counts only what brakes must absorb."), "",
           "## Method 2: capacity sweep with every limit, electric until a limit acts (Figs 4.6-4.8)", "",
           "Last of three chained cycles minus the previous one; SoC0 = 50 %. Recovered: energy stored in the cells (eta_c V_oc |I|).", "",
           "| cycle | " + " | ".join(f"{q:.1f} Ah" for q in cap.capacity_Ah) + " |", "|---|" + "---|" * len(cap.capacity_Ah)]  # fmt: skip
@@ -96,8 +102,8 @@ def write_sizing_report(res: dict, out, spec_text: str = "", plots: bool = True)
         L.append(f"| {NAMES.get(c, c)} Delta SoC [%] | " + " | ".join(f"{100 * x:+.2f}" for x in cap.delta_soc[i]) + " |")
     L += ["", "Conventional car (same engine, gearbox and driver, no start and stop): "
           + ", ".join(f"{NAMES.get(c, c)} {f:.2f} l/100 km" for c, f in zip(cycles, cap.fuel_conventional)) + ".",
-          "Fuel of the hybrid is corrected for the last cycle's net stored-energy change at the marginal efficiency of "
-          "making it with the engine through the road and the P4 (`vehicle.studies.battery_sizing.soc_corrected_fuel`).", "",
+          ("Fuel of the hybrid is corrected for the last cycle's net stored-energy change at the marginal efficiency of "
+          "making it with the engine through the road and the P4 (`vehicle.studies.battery_sizing.soc_corrected_fuel`)."), "",
           "Capacity where the recovered energy reaches 95 % of its maximum: "
           + ", ".join(f"{NAMES.get(c, c)} {q:.1f} Ah" for c, q in zip(cycles, sat)) + ".", ""]  # fmt: skip
     v_star = res["v_star"]

@@ -12,11 +12,14 @@ from vehicle.belt import Belt
 from vehicle.cycles import load_cycle
 from vehicle.engine import ENGINE_1_4_TURBO, EngineMap
 from vehicle.gearbox import GEARBOX_6AMT, next_gear
+from vehicle.longitudinal import CHASSIS_C_SUV, adhesion_limits, road_load
 from vehicle.model import (
     CONVENTIONAL,
     P1F_REGEN,
     P4_REGEN,
     SIMPLE_HYBRID,
+    _adhesion,
+    _road_load,
     _belt_eta,
     _engine_fuel,
     _gear_loss,
@@ -183,10 +186,17 @@ def test_rear_regeneration_respects_the_adhesion_limit(vehicle_spec):
 
 
 @settings(max_examples=60, deadline=None)
-@given(w=st.floats(0, 700), torque=st.floats(-250, 250), gear=st.integers(1, 6))
-def test_kernel_components_match_the_python_models(plant, w, torque, gear):
+@given(w=st.floats(0, 700), torque=st.floats(-250, 250), gear=st.integers(1, 6), v=st.floats(0, 60),
+       grade=st.floats(-0.3, 0.3), ax=st.floats(-9, 5))  # fmt: skip
+def test_kernel_components_match_the_python_models(plant, w, torque, gear, v, grade, ax):
     """The compiled helpers are the documented component models (vehicle.gearbox,
-    vehicle.belt, vehicle.engine), not copies that drift."""
+    vehicle.belt, vehicle.engine, vehicle.longitudinal), not copies that drift."""
+    ch = CHASSIS_C_SUV
+    m_g_sin = ch.mass * 9.80665 * np.sin(np.arctan(grade))
+    assert _road_load(ch.f0, ch.f1, ch.f2, v, np.arctan(grade)) == pytest.approx(float(road_load(ch, v, grade)) - m_g_sin, abs=1e-9)
+    front, rear = adhesion_limits(ch, ax)
+    kf, kr = _adhesion(ch.mass, ch.wheelbase, ch.cg_to_front, ch.cg_height, ch.friction, ax)
+    assert (kf, kr) == (pytest.approx(float(front), rel=1e-12, abs=1e-9), pytest.approx(float(rear), rel=1e-12, abs=1e-9))
     assert _gear_loss(plant, w, torque) == pytest.approx(float(GEARBOX_6AMT.loss_torque(gear, w, torque)), rel=1e-12)
     belt = Belt()
     if abs(torque) <= belt.max_crank_torque():
@@ -260,8 +270,8 @@ def test_braking_chain_identities_without_inertia(vehicle_spec):
     dt, a = 0.01, 0.6
     V0, V1 = 50 / 3.6, 35 / 3.6
     v = np.arange(V0, V1 - 1e-9, -a * dt)
-    cfg = build_configs(vehicle_spec, 1, strategy="p1f_regen", wheel_inertia=0.0, friction_brakes=0.0, throttle_in_braking=0.0,
-                        traction_allowed=0.0, start_stop=0.0)  # fmt: skip
+    cfg = build_configs(vehicle_spec, 1, strategy="p1f_regen", wheel_inertia=0.0, friction_brakes=0.0, brake_only=1.0,
+                        start_stop=0.0)  # fmt: skip
     res = simulate(plant, cfg, v, dt=dt, record=True)
     e = {k: x[0] for k, x in res.energy.items()}
     assert np.all(res.trace["gear"][0] == 3) and np.all(res.trace["clutch"][0] == 1)

@@ -244,7 +244,6 @@ class Configs(NamedTuple):
     strategy: np.ndarray  # see STRATEGIES
     friction_brakes: np.ndarray  # 1 = on, 0 = off (seed 2.3 study)
     clutch_open_braking: np.ndarray  # 1 = open the clutch when braking electrically
-    throttle_in_braking: np.ndarray  # 0 = fuel cut and the P4 may motor against the drag (study); 1 = the driver may fire
     start_stop: np.ndarray  # 1 = engine off when not needed
     ideal_p4: np.ndarray  # 1 = lossless, unlimited P4 (seed 2.3 assumption)
     ideal_p1f: np.ndarray
@@ -258,7 +257,7 @@ class Configs(NamedTuple):
     battery_temperature0: np.ndarray  # degC (and its ambient)
     motor_rise0: np.ndarray  # initial winding rise above coolant [K]
     track_above: np.ndarray  # m/s: the driver's max error counts where the reference is above it
-    traction_allowed: np.ndarray  # 0: the driver only brakes (seed 2.3 ramps): no throttle, ever
+    brake_only: np.ndarray  # 1: seed 2.3 ramps: never throttle, engine in fuel cut, the machine may motor to hold the ramp
 
 
 # ---------------------------------------------------------------- compiled helpers
@@ -361,6 +360,22 @@ def _engine_fuel(p, w, torque):
 
 
 @_jit
+def _road_load(f0, f1, f2, v, alpha):
+    """Coast-down resistance [N] on a grade, as ``vehicle.longitudinal.road_load`` (without
+    the grade force, booked separately)."""
+    return (f0 * math.cos(alpha) + f1 * v + f2 * v * v) if v > 0 else 0.0
+
+
+@_jit
+def _adhesion(mass, wheelbase, a_cg, h, mu, ax):
+    """Front and rear adhesion limits mu F_z with load transfer (seed eqs 2.7, 2.14), as
+    ``vehicle.longitudinal.adhesion_limits``."""
+    front = mu * max(mass * G / wheelbase * (wheelbase - a_cg - ax * h / G), 0.0)
+    rear = mu * max(mass * G / wheelbase * (a_cg + ax * h / G), 0.0)
+    return front, rear
+
+
+@_jit
 def _membership(x, full, zero):
     """1 up to ``full``, falling linearly to 0 at ``zero`` (either direction)."""
     if full == zero:
@@ -379,19 +394,6 @@ def _battery_current(voc, r, power):
 
 
 @_jit
-def _initial_gear(p, w_wheel):
-    gear = 1
-    n = p.g_ratios.shape[0]
-    for _ in range(n):
-        w_e = w_wheel * p.g_ratios[gear - 1] * p.g_final
-        if gear < n and w_e > p.g_up and w_wheel * p.g_ratios[gear] * p.g_final >= p.g_down:
-            gear += 1
-        else:
-            break
-    return gear
-
-
-@_jit
 def _next_gear(p, gear, w_wheel):
     """The shift rule of ``vehicle.gearbox.next_gear`` (one step per call)."""
     n = p.g_ratios.shape[0]
@@ -400,6 +402,18 @@ def _next_gear(p, gear, w_wheel):
         return gear + 1
     if gear > 1 and w_e < p.g_down:
         return gear - 1
+    return gear
+
+
+@_jit
+def _initial_gear(p, w_wheel):
+    """The gear the shift rule settles in at a steady wheel speed (up-shifts from first)."""
+    gear = 1
+    for _ in range(p.g_ratios.shape[0]):
+        up = _next_gear(p, gear, w_wheel)
+        if up <= gear:
+            break
+        gear = up
     return gear
 
 
@@ -428,7 +442,6 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
     belt_limit = _belt_max_crank_torque(p)
     l = c.wheelbase[j]
     a_cg = c.cg_to_front[j]
-    b_cg = l - a_cg
     h = c.cg_height[j]
     mu = c.friction[j]
 
@@ -497,10 +510,11 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
             integ = 0.0
         v_pred = max(v + 0.5 * a_dem * dt, 0.0)
         moving = v_pred > 0.0
-        F_res = (c.f0[j] * math.cos(alpha) + c.f1[j] * v_pred + c.f2[j] * v_pred * v_pred) if moving else 0.0
+        F_res = _road_load(c.f0[j], c.f1[j], c.f2[j], v_pred, alpha)
         F_gr = M * G * math.sin(alpha)
         F_tyre = M * a_dem + F_res + F_gr  # tyre force the demand needs (without rotating parts)
-        braking = F_tyre < 0.0 or c.traction_allowed[j] < 0.5
+        brake_only = c.brake_only[j] > 0.5
+        braking = F_tyre < 0.0 or brake_only
 
         # ---- P4 capability (map envelope, battery limits, deratings; seed 4.3.1)
         w_m = v_pred / R * i_r
@@ -633,18 +647,17 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
             F_front = 0.0
             if clutch == LOCKED:
                 t_e = -drag * avail
-                if c.throttle_in_braking[j] > 0.5:
+                if not brake_only:
                     t_req = _front_torque_for(p, ratio, R, w_in, F_need)
                     if t_req > t_e:  # the drag is more than the demand: the driver keeps some throttle
                         t_e = min(t_req, _interp1(p.e_w0, p.e_dw, p.e_tmax, w_in) * avail)
                 F_front = _front_force(p, ratio, R, w_in, t_e)
             F_rest = F_need - F_front
-            F_adh_r = mu * max(M * G / l * (a_cg + a_dem * h / G), 0.0)
-            F_adh_f = mu * max(M * G / l * (b_cg - a_dem * h / G), 0.0)
-            if has_p4 and (F_rest < 0 or c.throttle_in_braking[j] < 0.5):
+            F_adh_f, F_adh_r = _adhesion(M, l, a_cg, h, mu, a_dem)
+            if has_p4 and (F_rest < 0 or brake_only):
                 F_r = max(F_rest, -F_adh_r)
                 t_m = _rear_torque_for(i_r, R, eta_r, F_r)
-                t_m = min(max(t_m, tmin_p4), tmax_p4 if c.throttle_in_braking[j] < 0.5 else 0.0)
+                t_m = min(max(t_m, tmin_p4), tmax_p4 if brake_only else 0.0)
                 F_rest -= _rear_force(i_r, R, eta_r, t_m)
             elif has_p1f and clutch == LOCKED and F_rest < 0:
                 t_need = _front_torque_for(p, ratio, R, w_in, max(F_need, -F_adh_f)) - t_e

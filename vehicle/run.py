@@ -53,6 +53,7 @@ class CycleRun:
     final: dict
     trace: dict
     dt: float
+    duration: float  # s, of the whole run
 
     @property
     def balance_residual(self) -> np.ndarray:
@@ -62,8 +63,7 @@ class CycleRun:
     @property
     def speed_error_rms(self) -> np.ndarray:
         """RMS of the driver's speed error [km/h] over the run."""
-        duration = self.dt * (len(self.trace["t"][0]) if self.trace else 0) or self._duration
-        return np.sqrt(self.energy["driver_sq_error"] / duration) * 3.6
+        return np.sqrt(self.energy["driver_sq_error"] / self.duration) * 3.6
 
     @property
     def speed_error_max(self) -> np.ndarray:
@@ -73,8 +73,6 @@ class CycleRun:
     def fuel_l_per_100km(self) -> np.ndarray:
         return self.energy["fuel_mass"] / GASOLINE_DENSITY / (self.distance / 1e5)
 
-    _duration: float = 1.0
-
 
 def run_cycle(plant: Plant, configs: Configs, cycle: str | DriveCycle, dt: float = 0.1, repeat: int = 1,
               record: bool = False, sample_every: int = 1) -> CycleRun:  # fmt: skip
@@ -83,6 +81,4 @@ def run_cycle(plant: Plant, configs: Configs, cycle: str | DriveCycle, dt: float
     t, v = resample(cyc, dt, repeat)
     res = simulate(plant, configs, v, dt=dt, record=record, sample_every=sample_every)
     distance = np.full(len(configs.mass), np.trapezoid(v, t))
-    run = CycleRun(cyc.name, repeat, distance, res.energy, res.final, res.trace, dt)
-    run._duration = res.duration
-    return run
+    return CycleRun(cyc.name, repeat, distance, res.energy, res.final, res.trace, dt, res.duration)

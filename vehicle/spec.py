@@ -80,6 +80,8 @@ class P1fSpec(SpecModel):
     ideal: bool = Field(True, description="Lossless machine without torque or power limits (seed 2.3).")
     belt_ratio: float = Field(BELT_BSG.ratio, gt=0)
     belt_install_tension: float = Field(BELT_BSG.install_tension, alias="belt_install_tension_N", gt=0)
+    rotor_inertia: float = Field(0.003, alias="rotor_inertia_kg_m2", ge=0,
+                                 description="BSG rotor and pulley at the machine shaft (assumed typical).")  # fmt: skip
 
 
 class DriverSpec(SpecModel):
@@ -208,7 +210,7 @@ def build_plant(spec: VehicleSpec, motor: dict | None = None, engine: EngineMap 
         m_vdc=float(motor["V_dc"]), m_inertia=float(motor["inertia"]), m_speed_max=float(motor["speed"][-1]),
         b_ratio=belt.ratio, b_radius=belt.crank_pulley_radius, b_tension=belt.install_tension,
         b_stiffness=belt.axial_stiffness, b_wrap=belt.friction_wrap, b_hysteresis=belt.hysteresis_fraction,
-        b_inertia=0.003,  # kg m^2 at the motor shaft: BSG rotor and pulley (assumed)
+        b_inertia=spec.p1f.rotor_inertia,
         p1f_tmax=spec.p1f.max_torque, p1f_tmin=-spec.p1f.max_torque, p1f_pmax=spec.p1f.max_power,
         c_soc0=c0, c_dsoc=dc, c_voc=np.asarray(cell.voc, float), c_r_dis=np.asarray(cell.r_discharge, float),
         c_r_chg=np.asarray(cell.r_charge, float), c_i_dis=np.asarray(cell.i_discharge_max, float),
@@ -231,12 +233,12 @@ def build_configs(spec: VehicleSpec, n: int = 1, **overrides) -> Configs:
         "wheel_inertia": ch.wheel_inertia, "wheelbase": ch.wheelbase, "cg_to_front": ch.cg_to_front, "cg_height": ch.cg_height,
         "friction": ch.friction, "brake_split_rear": ch.brake_split_rear, "rear_ratio": spec.rear_axle.ratio,
         "rear_eta": spec.rear_axle.efficiency, "strategy": STRATEGIES[ems.strategy], "friction_brakes": 1.0,
-        "clutch_open_braking": float(ems.clutch_open_braking), "throttle_in_braking": 1.0, "start_stop": float(ems.start_stop),
+        "clutch_open_braking": float(ems.clutch_open_braking), "start_stop": float(ems.start_stop),
         "ideal_p4": float(spec.rear_axle.motor_map == "ideal"), "ideal_p1f": float(spec.p1f.ideal),
         "max_electric_speed": ems.max_electric_speed, "n_parallel": float(spec.battery.n_parallel),
         "soc0": spec.battery.soc_initial, "aux_power": ems.aux_power, "kp": spec.driver.kp, "ki": spec.driver.ki,
         "coolant_temperature": spec.coolant_temperature, "battery_temperature0": spec.battery.temperature, "motor_rise0": 0.0,
-        "track_above": 0.0, "traction_allowed": 1.0,
+        "track_above": 0.0, "brake_only": 0.0,
     }  # fmt: skip
     unknown = set(overrides) - set(Configs._fields)
     if unknown:

@@ -127,7 +127,7 @@ def run_braking_study(spec: VehicleSpec, speeds_kmh=DEFAULT_SPEEDS_KMH, decelera
     }
     # followed: within 2 km/h while the reference is above 10 km/h (below about 5 km/h the
     # clutch must open in first gear, and without friction brakes the P1f car then coasts)
-    cfgs = [build_configs(spec, n, friction_brakes=0.0, throttle_in_braking=0.0, start_stop=1.0, track_above=10 / 3.6, traction_allowed=0.0,
+    cfgs = [build_configs(spec, n, friction_brakes=0.0, brake_only=1.0, start_stop=1.0, track_above=10 / 3.6,
                           ideal_p4=float(ideal_machines), ideal_p1f=float(ideal_machines), **kw) for kw in cases.values()]  # fmt: skip
     batch = type(cfgs[0])(*(np.concatenate(f) for f in zip(*cfgs)))
     res = simulate(plant, batch, np.vstack([ref] * len(cases)), dt=dt)

@@ -212,7 +212,8 @@ def test_kernel_components_match_the_python_models(plant, w, torque, gear, v, gr
 
 def test_vehicle_side_imports_nothing_of_the_motor_side():
     code = (
-        "import sys, vehicle.model, vehicle.spec, vehicle.run, vehicle.studies.braking, vehicle.cli; "
+        "import sys, vehicle.model, vehicle.spec, vehicle.run, vehicle.report, vehicle.sweep, vehicle.cli, "
+        "vehicle.studies.braking, vehicle.studies.battery_sizing, vehicle.studies.sizing_report; "
         "print(sorted(m for m in sys.modules if m.split('.')[0] in ('motor_design', 'thermal')))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()

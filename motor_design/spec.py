@@ -54,7 +54,7 @@ class VehicleSpec(Chassis):
 
     motor_inertia: float = Field(
         alias="motor_inertia_estimate_kg_m2",
-        ge=0,
+        ge=0, le=1,
         description="Rotor inertia assumed for the requirements, before the motor exists [kg m^2].",
     )
     rear_transmission_efficiency: float = Field(
@@ -68,8 +68,8 @@ class DutySpec(_Model):
     cycle: str = Field(
         "wltc_seed_variant", description="Cycle name or path to a time_s,speed_kmh CSV."
     )
-    rear_ratio_candidates: list[Annotated[float, Field(gt=0)]] = Field(min_length=1)
-    rear_ratio: float = Field(gt=0, description="Selected motor-to-wheel ratio tau_em.")
+    rear_ratio_candidates: list[Annotated[float, Field(gt=0, le=40)]] = Field(min_length=1)
+    rear_ratio: float = Field(gt=0, le=40, description="Selected motor-to-wheel ratio tau_em.")
     max_electric_speed: KmPerHour = Field(alias="max_electric_speed_kmh", gt=0, le=200)
     hill_start_grade: Percent = Field(alias="hill_start_grade_percent", ge=0, lt=100)
     hill_start_acceleration: KmhPerSecond = Field(
@@ -82,7 +82,7 @@ class DutySpec(_Model):
         description="Speed of the torque-at-max-speed check.",
     )
     time_0_50_max: float = Field(
-        alias="time_0_50_max_s", gt=0, description="Longest allowed 0-50 km/h time."
+        alias="time_0_50_max_s", gt=0, le=60, description="Longest allowed 0-50 km/h time."
     )
     nominal_power_fraction: float = Field(
         1 / 3, gt=0, le=1, description="Nominal / peak power (seed: 1/3)."
@@ -91,7 +91,12 @@ class DutySpec(_Model):
     @field_validator("cycle")
     @classmethod
     def _known_cycle(cls, v: str) -> str:
-        if v in available_cycles() or (v.lower().endswith(".csv") and Path(v).exists()):
+        if v in available_cycles():
+            return v
+        if v.lower().endswith(".csv") and Path(v).exists():
+            from p4base.cycles import load_cycle
+
+            load_cycle(v)  # a malformed file is refused here, in one line, not in the requirements stage
             return v
         raise ValueError(
             f"unknown cycle {v!r}; allowed: {', '.join(available_cycles())} or an existing .csv path"
@@ -102,11 +107,11 @@ class MagnetSpec(_Model):
     name: str = "custom magnet"
     remanence_T: float = Field(gt=0, le=2)
     recoil_permeability: float = Field(ge=1, le=2)
-    density_kg_m3: float = Field(gt=0)
+    density_kg_m3: float = Field(gt=0, le=12000)
     temp_coeff_Br_percent_per_K: float = Field(le=0)
-    coercivity_intrinsic_kA_m: float = Field(gt=0)
+    coercivity_intrinsic_kA_m: float = Field(gt=0, le=5000)
     temp_coeff_HcJ_percent_per_K: float = Field(le=0)
-    resistivity_uOhm_m: float = Field(gt=0)
+    resistivity_uOhm_m: float = Field(gt=0, le=1e+12)
     source: str = Field(min_length=1)
 
     def material(self) -> Magnet:
@@ -189,6 +194,7 @@ class MotorSpec(_Model):
         None,
         alias="design_torque_Nm",
         gt=0,
+        le=2000,
         description="Sizing torque; default: the derived peak torque.",
     )
     sizing_torque_model: Literal["hanselman", "fundamental"] = Field(
@@ -426,8 +432,8 @@ class IronSpec(_Model):
     """Iron of a machine given by its parameters, for the iron loss (seed eq 3.92)."""
 
     steel: Annotated[str, AfterValidator(_named(STEELS, "steel"))] = "M400-50A"
-    teeth_mass_kg: float = Field(gt=0)
-    yoke_mass_kg: float = Field(gt=0)
+    teeth_mass_kg: float = Field(gt=0, le=500)
+    yoke_mass_kg: float = Field(gt=0, le=500)
     B_teeth_T: float = Field(gt=0, le=3, description="Tooth flux density at no load.")
     B_yoke_T: float = Field(gt=0, le=3, description="Yoke flux density at no load.")
     magnetizing_fraction: float = Field(
@@ -444,17 +450,17 @@ class MachineParams(_Model):
     frame: Literal["amplitude_invariant", "seed_power_invariant"] = Field(
         description="dq frame of L_d, L_q: 'seed_power_invariant' multiplies them by 3/2 (seed-guide erratum 7)."
     )
-    R_s: Milliohm = Field(alias="R_s_mOhm", ge=0, description="Phase resistance.")
-    L_d: Microhenry = Field(alias="L_d_uH", gt=0)
-    L_q: Microhenry = Field(alias="L_q_uH", gt=0)
+    R_s: Milliohm = Field(alias="R_s_mOhm", ge=0, le=10000, description="Phase resistance.")
+    L_d: Microhenry = Field(alias="L_d_uH", gt=0, le=100000)
+    L_q: Microhenry = Field(alias="L_q_uH", gt=0, le=100000)
     psi_m: Milliweber = Field(
-        alias="psi_m_mWb", gt=0, description="Peak magnet flux linkage of a phase."
+        alias="psi_m_mWb", gt=0, le=5000, description="Peak magnet flux linkage of a phase."
     )
     current_rms_peak_A: float = Field(
-        gt=0, description="Peak (transient) rating, rms phase current."
+        gt=0, le=5000, description="Peak (transient) rating, rms phase current."
     )
     current_rms_continuous_A: float = Field(
-        gt=0, description="Continuous rating, rms phase current."
+        gt=0, le=5000, description="Continuous rating, rms phase current."
     )
     current_density_peak: AmperePerMm2 = Field(
         alias="current_density_peak_A_mm2",
@@ -463,8 +469,8 @@ class MachineParams(_Model):
         description="rms current density at current_rms_peak_A.",
     )
     speed_max: Rpm = Field(alias="speed_max_rpm", gt=0, le=100000)
-    mass_kg: float | None = Field(None, gt=0)
-    inertia_kg_m2: float | None = Field(None, gt=0)
+    mass_kg: float | None = Field(None, gt=0, le=1000)
+    inertia_kg_m2: float | None = Field(None, gt=0, le=10)
     iron: IronSpec | None = None
 
     @model_validator(mode="after")
@@ -594,7 +600,7 @@ def _inline_vehicle(text: str, path: Path) -> str:
     lines = text.splitlines(keepends=True)
     start = next(i for i, line in enumerate(lines) if line.startswith("vehicle:"))
     end = next((i for i in range(start + 1, len(lines)) if lines[i][:1] not in (" ", "\t", "\n", "#", "")), len(lines))
-    note = f"# vehicle: inlined from {section['from']} (relative to {path.parent})\n"
+    note = f"# vehicle: inlined from {section['from']} (relative to the spec's folder)\n"  # no path as typed: the text, and its hash, are the same however the spec was named
     return "".join(lines[:start]) + note + block + "\n" + "".join(lines[end:])
 
 

@@ -98,18 +98,18 @@ class Chassis(SpecModel):
 
     notes: str = Field("", description="Where the numbers come from.")
     mass: float = Field(alias="mass_kg", gt=0, le=10000, description="Test mass [kg].")
-    road_load_f0: float = Field(alias="road_load_f0_N", ge=0, description="Coast-down f0 [N] (seed eq 2.9).")
-    road_load_f1: float = Field(0.0, alias="road_load_f1_N_per_mps", ge=0, description="Coast-down f1 [N/(m/s)].")
-    road_load_f2: float = Field(alias="road_load_f2_N_per_mps2", ge=0, description="Coast-down f2 [N/(m/s)^2].")
+    road_load_f0: float = Field(alias="road_load_f0_N", ge=0, le=5000, description="Coast-down f0 [N] (seed eq 2.9).")
+    road_load_f1: float = Field(0.0, alias="road_load_f1_N_per_mps", ge=0, le=200, description="Coast-down f1 [N/(m/s)].")
+    road_load_f2: float = Field(alias="road_load_f2_N_per_mps2", ge=0, le=10, description="Coast-down f2 [N/(m/s)^2].")
     rolling_radius: float = Field(alias="rolling_radius_m", gt=0.1, lt=1.0, description="Tyre rolling radius [m].")
-    wheel_inertia: float = Field(alias="wheel_inertia_kg_m2", ge=0, description="All four wheels together [kg m^2].")
+    wheel_inertia: float = Field(alias="wheel_inertia_kg_m2", ge=0, le=100, description="All four wheels together [kg m^2].")
     wheelbase: float = Field(2.64, alias="wheelbase_m", gt=0.5, lt=6, description="l [m].")
-    cg_to_front: float = Field(1.056, alias="cg_to_front_axle_m", gt=0,
+    cg_to_front: float = Field(1.056, alias="cg_to_front_axle_m", gt=0, lt=6,
                                description="a [m]; the default puts 60 % of the static load on the front axle.")  # fmt: skip
     cg_height: float = Field(0.60, alias="cg_height_m", gt=0, lt=3, description="h [m].")
     friction: float = Field(1.0, alias="tyre_road_friction", gt=0, le=2, description="mu (1.0: dry asphalt).")
     brake_split_rear: float = Field(0.3, ge=0, le=1, description="K_sr: rear share of the friction-brake torque (assumed).")
-    brake_gain: float = Field(40.0, alias="brake_gain_Nm_per_bar", gt=0, description="K_p [N m/bar] (assumed).")
+    brake_gain: float = Field(40.0, alias="brake_gain_Nm_per_bar", gt=0, le=1000, description="K_p [N m/bar] (assumed).")
 
     @model_validator(mode="after")
     def _cg(self):

@@ -24,6 +24,7 @@ __all__ = [
     "UniqueKeyLoader",
     "format_validation_error",
     "load_yaml_mapping",
+    "read_limited",
     "si_unit",
 ]
 
@@ -58,9 +59,35 @@ class SpecModel(BaseModel):
         if isinstance(data, dict):
             for name, f in cls.model_fields.items():
                 key = f.alias or name
-                if isinstance(data.get(key), bool) and f.annotation in (int, float, int | None, float | None):
-                    raise ValueError(f"{key} = {data[key]}: must be a number, not true/false")
+                value = data.get(key)
+                kind = _numeric(f.annotation)
+                if kind == "number" and isinstance(value, bool):
+                    raise ValueError(f"{key} = {value}: must be a number, not true/false")
+                if kind == "numbers" and isinstance(value, (list, tuple)) and any(isinstance(v, bool) for v in value):
+                    raise ValueError(f"{key} = {list(value)}: must be numbers, not true/false")
         return data
+
+
+def _numeric(annotation) -> str | None:
+    """"number" for a float or int field (optional or not), "numbers" for a list or tuple of
+    them, else None; ``Annotated`` constraints and unit types looked through."""
+    import typing
+
+    def base(a):
+        while typing.get_origin(a) is typing.Annotated:
+            a = typing.get_args(a)[0]
+        return a
+
+    a = base(annotation)
+    args = [base(x) for x in typing.get_args(a)]
+    if type(None) in args:  # optional: what it is when given
+        rest = [x for x in args if x is not type(None)]
+        return _numeric(rest[0]) if len(rest) == 1 else None
+    if a in (int, float):
+        return "number"
+    if typing.get_origin(a) in (list, tuple) and args and all(x in (int, float, Ellipsis) for x in args):
+        return "numbers"
+    return None
 
 
 def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
@@ -198,18 +225,35 @@ UniqueKeyLoader.add_constructor(
 )
 
 
-def read_spec_text(path, what: str = "the spec") -> str:
-    """A spec file's text: UTF-8 (a byte-order mark allowed), at most ``MAX_SPEC_BYTES``;
-    one-line :class:`SpecError` for a file that cannot be read, is too large or is not text."""
+def read_limited(path, most: int, what: str) -> bytes:
+    """The bytes of a regular file of at most ``most`` bytes; one-line :class:`SpecError`
+    otherwise. A device, a pipe or a folder is refused before it is opened (``/dev/zero``
+    never ends, a FIFO blocks), and the read stops after ``most`` + 1 bytes whatever the
+    file's size said."""
+    import stat
     from pathlib import Path
 
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_SPEC_BYTES:
-            raise SpecError(f"{path}: {path.stat().st_size} bytes; a spec has at most {MAX_SPEC_BYTES}")
-        raw = path.read_bytes()
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+            raise SpecError(f"{path}: {what} is {kind}")
+        if st.st_size > most:
+            raise SpecError(f"{path}: {st.st_size} bytes; {what} has at most {most}")
+        with open(path, "rb") as f:
+            raw = f.read(most + 1)
     except OSError as e:
         raise SpecError(f"{path}: cannot read {what} ({e.strerror or e})") from None
+    if len(raw) > most:
+        raise SpecError(f"{path}: more than {most} bytes; {what} has at most {most}")
+    return raw
+
+
+def read_spec_text(path, what: str = "the spec") -> str:
+    """A spec file's text: UTF-8 (a byte-order mark allowed), at most ``MAX_SPEC_BYTES``;
+    one-line :class:`SpecError` for a file that cannot be read, is too large or is not text."""
+    raw = read_limited(path, MAX_SPEC_BYTES, what)
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as e:

@@ -67,7 +67,7 @@ def test_user_cycle_csv(tmp_path):
     [
         ("time_s,speed\n0,0\n1,1\n", "header"),
         ("time_s,speed_kmh\n0,0\n0,1\n", "increase strictly"),
-        ("time_s,speed_kmh\n0,0\n1,-1\n", ">= 0"),
+        ("time_s,speed_kmh\n0,0\n1,-1\n", "finite, 0 to 500"),
         ("time_s,speed_kmh\n0,0\n1,abc\n", "not a number"),
     ],
 )

@@ -118,3 +118,62 @@ def test_mutated_car_specs(data):
         parse_vehicle_spec("\n".join(lines), "car.yaml")
     except SpecError as e:
         assert "\n" not in str(e)
+
+
+DESIGN = (ROOT / "examples/seed_48V.yaml").read_text()
+_VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**30, 10**30), st.booleans(),
+                    st.text(max_size=20), st.just("[1, 2]"), st.just("{a: 1}"), st.just("null"), st.just("*x"),
+                    st.just("&x 1"), st.just("!!binary AAAA"))  # fmt: skip
+
+
+@settings(max_examples=1000, deadline=None, derandomize=True)
+@given(data=st.data())
+def test_mutated_design_specs(data):
+    """Fuzz: one or two lines of the shipped design spec replaced by a random value (numbers of
+    every size, NaN, infinity, booleans, text, lists, mappings, null, aliases, tags): a
+    SpecError in one line or a valid spec, never another exception."""
+    lines = DESIGN.splitlines()
+    for _ in range(data.draw(st.integers(1, 2))):
+        i = data.draw(st.integers(0, len(lines) - 1))
+        value = data.draw(_VALUES)
+        if ":" in lines[i] and not lines[i].lstrip().startswith("#"):
+            key = lines[i].split(":")[0]
+            lines[i] = f"{key}: {value!r}" if isinstance(value, str) and not value.startswith(("*", "&", "!", "[", "{")) else f"{key}: {value}"
+    try:
+        parse_spec("\n".join(lines), str(ROOT / "examples/seed_48V.yaml"))
+    except SpecError as e:
+        assert "\n" not in str(e) and len(str(e)) < 600
+
+
+_TREES = st.recursive(
+    st.one_of(st.none(), st.booleans(), st.floats(), st.integers(-10**40, 10**40), st.text(max_size=10)),
+    lambda children: st.one_of(st.lists(children, max_size=4),
+                               st.dictionaries(st.sampled_from(["name", "vehicle", "chassis", "motor", "machine", "duty", "from",
+                                                                "rear_axle", "mass_kg", "battery", "ems", "x"]), children, max_size=4)),
+    max_leaves=25,
+)  # fmt: skip
+
+
+@settings(max_examples=1000, deadline=None, derandomize=True)
+@given(tree=_TREES)
+def test_random_yaml_documents(tree):
+    """Fuzz: random YAML documents of the spec's own keys, nested at random, through both spec
+    parsers: a one-line SpecError (or a spec), never another exception."""
+    import yaml
+
+    text = yaml.safe_dump(tree)
+    for parse in (lambda t: parse_vehicle_spec(t, "fuzz.yaml"), lambda t: parse_spec(t, str(ROOT / "examples/fuzz.yaml"))):
+        try:
+            parse(text)
+        except SpecError as e:
+            assert "\n" not in str(e) and len(str(e)) < 600
+
+
+def test_the_stored_spec_does_not_depend_on_how_its_path_was_written(monkeypatch):
+    """Issue 13: the spec text stored in the map file (and its sha256) named the folder as
+    typed, so `examples/x.yaml`, `./examples/../examples/x.yaml` and the absolute path gave
+    three hashes of one design."""
+    monkeypatch.chdir(ROOT)
+    texts = {load_spec(p)[1] for p in ("examples/seed_48V.yaml", "./examples/../examples/seed_48V.yaml",
+                                         str(ROOT / "examples" / "seed_48V.yaml"))}  # fmt: skip
+    assert len(texts) == 1

@@ -105,10 +105,19 @@ class CycleRun:
         return self.energy["fuel_mass"] / GASOLINE_DENSITY / (np.maximum(self.distance, 1e-9) / 1e5)
 
 
+MAX_STEPS = 2e7
+"""The longest run, in steps: 23 days of driving at the default 0.1 s, 320 MB of reference
+speed and grade. A hostile cycle file or step would otherwise ask for tens of GiB."""
+
+
 def run_cycle(plant: Plant, configs: Configs, cycle: str | DriveCycle, dt: float = 0.1, repeat: int = 1,
               record: bool = False, sample_every: int = 1) -> CycleRun:  # fmt: skip
     """Drive every configuration over ``cycle`` (``repeat`` times chained)."""
     cyc = cycle if isinstance(cycle, DriveCycle) else load_cycle(cycle)
+    steps = (cyc.time[-1] - cyc.time[0]) * repeat / dt
+    if not steps <= MAX_STEPS:
+        raise ValueError(f"cycle {cyc.name}: {cyc.time[-1] - cyc.time[0]:g} s x {repeat} at a {dt:g} s step is {steps:.3g} steps; "
+                         f"at most {MAX_STEPS:.0e} (a longer step, fewer repeats or a shorter cycle)")  # fmt: skip
     t, v = resample(cyc, dt, repeat)
     grade = resample_grade(cyc, dt, repeat)
     res = simulate(plant, configs, v, grade=grade, dt=dt, record=record, sample_every=sample_every)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field, ValidationError, field_validator
@@ -35,6 +35,9 @@ from .tyre import is_shipped_tyre
 from .model import Configs, Plant
 from p4base.specio import SpecError, SpecModel, format_validation_error, load_yaml_mapping, read_spec_text
 
+_Pct = Annotated[float, Field(ge=0, le=100)]  # a state of charge [%]
+_Temp = Annotated[float, Field(ge=-40, le=250)]  # a derating threshold [deg C]; the hottest magnet grades stop near 250
+
 __all__ = ["VehicleSpec", "build_configs", "build_plant", "ideal_motor_tables", "load_vehicle_spec", "parse_vehicle_spec"]
 
 
@@ -50,12 +53,12 @@ class RearAxleSpec(SpecModel):
 class P1fSpec(SpecModel):
     """The belt starter-generator of the P1f architecture (seed 2.2.3, 2.3.1)."""
 
-    max_torque: float = Field(60.0, alias="max_torque_Nm", gt=0)
-    max_power: Kilowatt = Field(12.0, alias="max_power_kW", gt=0)
+    max_torque: float = Field(60.0, alias="max_torque_Nm", gt=0, le=1000)
+    max_power: Kilowatt = Field(12.0, alias="max_power_kW", gt=0, le=500)
     ideal: bool = Field(True, description="Lossless machine without torque or power limits (seed 2.3).")
-    belt_ratio: float = Field(BELT_BSG.ratio, gt=0)
-    belt_install_tension: float = Field(BELT_BSG.install_tension, alias="belt_install_tension_N", gt=0)
-    rotor_inertia: float = Field(0.003, alias="rotor_inertia_kg_m2", ge=0,
+    belt_ratio: float = Field(BELT_BSG.ratio, gt=0, le=10)
+    belt_install_tension: float = Field(BELT_BSG.install_tension, alias="belt_install_tension_N", gt=0, le=5000)
+    rotor_inertia: float = Field(0.003, alias="rotor_inertia_kg_m2", ge=0, le=1,
                                  description="BSG rotor and pulley at the machine shaft (assumed typical).")  # fmt: skip
 
 
@@ -79,12 +82,12 @@ class EmsSpec(SpecModel):
     max_electric_speed: KmPerHour = Field(30.0, alias="max_electric_speed_kmh", ge=0, le=200)
     start_stop: bool = True
     clutch_open_braking: bool = True
-    soc_traction: tuple[float, float] = Field((30.0, 20.0), alias="soc_traction_full_zero_percent")
-    soc_regeneration: tuple[float, float] = Field((80.0, 90.0), alias="soc_regeneration_full_zero_percent")
-    motor_temperature: tuple[float, float] = Field((110.0, 130.0), alias="motor_temperature_full_zero_C")
-    battery_temperature: tuple[float, float] = Field((50.0, 60.0), alias="battery_temperature_full_zero_C")
-    engine_min_on: float = Field(2.0, alias="engine_min_on_s", ge=0)
-    aux_power: float = Field(0.0, alias="aux_power_W", ge=0, description="Electrified accessories on the 48 V bus.")
+    soc_traction: tuple[_Pct, _Pct] = Field((30.0, 20.0), alias="soc_traction_full_zero_percent")
+    soc_regeneration: tuple[_Pct, _Pct] = Field((80.0, 90.0), alias="soc_regeneration_full_zero_percent")
+    motor_temperature: tuple[_Temp, _Temp] = Field((110.0, 130.0), alias="motor_temperature_full_zero_C")
+    battery_temperature: tuple[_Temp, _Temp] = Field((50.0, 60.0), alias="battery_temperature_full_zero_C")
+    engine_min_on: float = Field(2.0, alias="engine_min_on_s", ge=0, le=600)
+    aux_power: float = Field(0.0, alias="aux_power_W", ge=0, le=20000, description="Electrified accessories on the 48 V bus.")
 
     @field_validator("strategy")
     @classmethod
@@ -103,8 +106,9 @@ class VehicleSpec(SpecModel):
     driver: DriverSpec = DriverSpec()
     battery: BatterySpec = BatterySpec()
     ems: EmsSpec = EmsSpec()
-    coolant_temperature: float = Field(50.0, alias="coolant_temperature_C", description="Motor coolant (seed Table 3.11).")
-    time_step: float = Field(0.1, alias="time_step_s", gt=0, le=1.0)
+    coolant_temperature: float = Field(50.0, alias="coolant_temperature_C", ge=-40, le=150, description="Motor coolant (seed Table 3.11).")
+    time_step: float = Field(0.1, alias="time_step_s", ge=1e-3, le=1.0,
+                             description="Vehicle model step [s]; 1 ms at the shortest (a WLTC at 1 us would need 13 GiB).")
     handling: HandlingSpec = HandlingSpec()
     driveline: DrivelineSpec = DrivelineSpec()
 

@@ -89,6 +89,14 @@ def available_cycles() -> list[str]:
     return sorted([*_FILES, *_COMPOSITES])
 
 
+MAX_DURATION = 86400.0
+"""The longest cycle a CSV may give [s]: a day of driving (the standard cycles last 20-40 min)."""
+MAX_SPEED_KMH = 500.0
+"""The fastest speed a cycle may ask for [km/h]; no road car reaches it."""
+MAX_CSV_BYTES = 50_000_000
+"""The largest cycle file: a day at 10 Hz is about 20 MB."""
+
+
 def _read_csv(text: str, where: str) -> tuple[np.ndarray, np.ndarray, str, np.ndarray | None]:
     comments = []
     rows = []
@@ -125,12 +133,15 @@ def _read_csv(text: str, where: str) -> tuple[np.ndarray, np.ndarray, str, np.nd
     if grade is not None and (not np.all(np.isfinite(grade)) or np.any(np.abs(grade) > 0.5)):
         i = int(np.argmax(~np.isfinite(grade) | (np.abs(grade) > 0.5)))
         raise ValueError(f"{where}: grade_percent must be finite and within +-50; row {i + 1} has {data[i, 2]}")
+    if not np.all(np.isfinite(t)) or t[-1] - t[0] > MAX_DURATION:
+        i = int(np.argmax(~np.isfinite(t))) if not np.all(np.isfinite(t)) else len(t) - 1
+        raise ValueError(f"{where}: time_s must be finite and span at most {MAX_DURATION:g} s (a day); row {i + 1} has {t[i]}")
     if np.any(np.diff(t) <= 0):
         i = int(np.argmax(np.diff(t) <= 0)) + 1
         raise ValueError(f"{where}: time_s must increase strictly; row {i + 1} has {t[i]}")
-    if np.any(v < 0) or not np.all(np.isfinite(v)):
-        i = int(np.argmax((v < 0) | ~np.isfinite(v)))
-        raise ValueError(f"{where}: speed_kmh must be finite and >= 0; row {i + 1} has {data[i, 1]}")
+    if np.any(v < 0) or not np.all(np.isfinite(v)) or np.any(v > MAX_SPEED_KMH / 3.6):
+        i = int(np.argmax((v < 0) | ~np.isfinite(v) | (v > MAX_SPEED_KMH / 3.6)))
+        raise ValueError(f"{where}: speed_kmh must be finite, 0 to {MAX_SPEED_KMH:g}; row {i + 1} has {data[i, 1]}")
     return t, v, comments[0] if comments else "", grade
 
 
@@ -171,7 +182,16 @@ def load_cycle(name_or_path: str | Path) -> DriveCycle:
         return DriveCycle(key, np.concatenate(times), np.concatenate(speeds), src)
     path = Path(key)
     if path.suffix.lower() == ".csv" and path.exists():
-        t, v, source, grade = _read_csv(path.read_text(), str(path))
+        from p4base.specio import SpecError, read_limited
+
+        try:
+            raw = read_limited(path, MAX_CSV_BYTES, "a cycle file")
+            text = raw.decode("utf-8-sig")
+        except SpecError as e:
+            raise ValueError(str(e)) from None
+        except UnicodeDecodeError as e:
+            raise ValueError(f"{path}: a cycle file is not UTF-8 text (byte {e.start})") from None
+        t, v, source, grade = _read_csv(text, str(path))
         return DriveCycle(path.stem, t, v, source or str(path), grade)
     raise ValueError(
         f"cycle {key!r} is neither a known cycle ({', '.join(available_cycles())}) "

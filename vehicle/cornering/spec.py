@@ -45,11 +45,11 @@ class HandlingSpec(SpecModel):
     notes: str = Field("Documented C-segment stand-in; sources in vehicle/cornering/spec.py.", description="Where the numbers come from.")
     tyre_file: str = Field("PacejkaBook_Defaults.tir", description="A .tir file (MF 6.1), or a name shipped in vehicle/data/tyres.")
     track: float = Field(1.50, alias="track_m", gt=0.5, lt=3.0, description="t [m] (seed eq 5.3), both axles.")
-    unsprung_mass: float = Field(131.4, alias="unsprung_mass_kg", ge=0, description="Both axles together [kg].")
+    unsprung_mass: float = Field(131.4, alias="unsprung_mass_kg", ge=0, le=1000, description="Both axles together [kg].")
     yaw_dynamic_index: float = Field(1.01, gt=0.3, lt=3.0, description="k_z^2 / (a b): J_z = index M a b.")
     roll_gyration_sq: float = Field(0.397, alias="roll_gyration_sq_m2", gt=0, lt=2.0,
                                     description="I_xx / m_s of the sprung mass about its centre of gravity [m^2].")  # fmt: skip
-    yaw_roll_product: float = Field(0.0, alias="yaw_roll_product_kg_m2", description="J_xz [kg m^2] (seed eq 5.3).")
+    yaw_roll_product: float = Field(0.0, alias="yaw_roll_product_kg_m2", ge=-1000, le=1000, description="J_xz [kg m^2] (seed eq 5.3).")
     roll_centre_front: float = Field(0.05, alias="roll_centre_front_m", ge=0, lt=1.0, description="h_cr,f [m].")
     roll_centre_rear: float = Field(0.10, alias="roll_centre_rear_m", ge=0, lt=1.0, description="h_cr,r [m].")
     roll_gradient: float = Field(2.0 / 0.6, alias="roll_gradient_deg_per_g", gt=0.2, lt=20,

@@ -4,7 +4,8 @@
     motor-maps import map.csv envelope.csv -o maps.h5 [--dc-voltage 48] [--name NAME]
     motor-maps check maps.h5 [more.h5 ...]
 
-Exit code 2 with one line naming the file, the column and the row on bad input.
+Exit code 2 with one line naming the file, the column and the row on bad input, or the path
+of an output that cannot be written.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+from p4base.atomic import OutputError, atomic_path, describe, output_folder
 
 from .export import FORMATS
 from .importers import ImportError_, import_csv_maps
@@ -56,19 +59,29 @@ def main(argv=None) -> int:
     try:
         if args.command == "export":
             output = Path(args.output) if args.output is not None else default_export_path(Path(args.map_file), args.format)
-            out = FORMATS[args.format](read_map_file(args.map_file), output)
+            maps = read_map_file(args.map_file)
+            if args.format == "csv":  # a folder of files: replaced as a whole
+                with output_folder(output, "motor-maps export") as tmp:
+                    out = FORMATS[args.format](maps, tmp)
+                out = [output / Path(p).relative_to(tmp) for p in out]
+            else:
+                out = FORMATS[args.format](maps, output)
         else:
             if args.dc_voltage is not None and not args.dc_voltage > 0:
                 raise ImportError_(f"--dc-voltage = {args.dc_voltage}: must be positive")
             maps = import_csv_maps(args.map_csv, args.envelope_csv, args.dc_voltage, args.name)
             spec = f"imported: {Path(args.map_csv).name}, {Path(args.envelope_csv).name}\n"
-            out = write_map_file(args.output, maps, spec, "p4-hybrid-motor import")
-            found = check_map_file(out)
-            if found:  # what the import wrote breaks the contract: not left behind as a map file
-                Path(out).unlink()
-                raise ImportError_(f"{args.map_csv}: the map it gives is not valid: {found[0]}")
-    except (MapFileError, ImportError_) as err:
+            with atomic_path(args.output) as tmp:  # checked before it takes the name (a previous file stays)
+                write_map_file(tmp, maps, spec, "p4-hybrid-motor import")
+                found = check_map_file(tmp)
+                if found:  # what the import would write breaks the contract: not a map file
+                    raise ImportError_(f"{args.map_csv}: the map it gives is not valid: {found[0]}")
+            out = Path(args.output)
+    except (MapFileError, ImportError_, OutputError) as err:
         sys.stderr.write(f"motor-maps: error: {err}\n")
+        return 2
+    except OSError as err:  # a file that cannot be read or written
+        sys.stderr.write(f"motor-maps: error: {err.filename or args.output}: {describe(err)}\n")
         return 2
     sys.stderr.write(f"wrote {out if not isinstance(out, list) else f'{len(out)} files'}\n")
     return 0

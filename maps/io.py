@@ -10,7 +10,9 @@ vehicle model uses; nothing else in the project opens a map file.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import io
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -18,10 +20,10 @@ import h5py
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
-from p4base.atomic import atomic_path
+from p4base.atomic import atomic_path, write_bytes
 from .schema import ENVELOPE_FIELDS, GRID_FIELDS, SCHEMA, SCHEMA_VERSION, OperatingMaps, ThermalMaps
 
-__all__ = ["write_map_file", "read_map_file", "MotorMaps", "MapFileError", "grid_interpolator", "fill_along_torque"]
+__all__ = ["write_map_file", "read_map_file", "MotorMaps", "MapFileError", "grid_interpolator", "fill_along_torque", "h5_create"]
 
 
 class MapFileError(ValueError):
@@ -49,11 +51,23 @@ def _attr(value):
     return value
 
 
+@contextlib.contextmanager
+def h5_create(path: str | Path):
+    """A new HDF5 file at ``path``, built in memory and written in one plain write when the
+    block ends. The HDF5 library itself never writes to the disk: on a full disk or a file
+    over its size limit it reports failures from its destructors, prints its error stack and
+    can crash the interpreter at exit; here the write fails as the ``OSError`` it is."""
+    buf = io.BytesIO()
+    with h5py.File(buf, "w") as f:
+        yield f
+    write_bytes(path, buf.getbuffer())
+
+
 def write_map_file(path, maps: OperatingMaps, spec_yaml: str = "", generator: str = "") -> Path:
     """Write ``maps`` to ``path`` (atomically: a temporary name, then a rename)."""
     path = Path(path)
     with atomic_path(path) as tmp:
-        with h5py.File(tmp, "w") as f:
+        with h5_create(tmp) as f:
             f.attrs["schema"] = SCHEMA
             f.attrs["schema_version"] = SCHEMA_VERSION
             f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")

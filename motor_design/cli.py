@@ -1,7 +1,10 @@
 """``design-motor spec.yaml [-o DIR]``: run the design pipeline on a spec.
 
-Exit codes: 0 done, 2 bad input or a design that cannot meet its targets (one line on
-stderr naming the field, the value and what is allowed; nothing is written).
+Exit codes: 0 done, 2 bad input, a design that cannot meet its targets, a machine whose maps
+are not a result (an empty envelope) or an output that cannot be written (one line on stderr
+naming the field or the path, the value and what is allowed). The output folder is replaced as a
+whole (``p4base.atomic.output_folder``): on an error, or a kill at any moment, it holds the
+previous complete run or the new one, never a mix.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from . import __version__
-from p4base.atomic import atomic_write_bytes
+from p4base.atomic import OutputError, atomic_write_bytes, describe, output_folder
 from .sizing import DesignError
 from .spec import SpecError, load_spec, schema
 from .winding import WindingError
@@ -39,9 +42,12 @@ def _json_default(o):
 
 
 def write_outputs(res, out_dir: Path, quiet: bool = True) -> list[Path]:
-    """Write the design summary, the report, the figures and the GLB model into ``out_dir``.
+    """Write the design summary, the report, the figures and the GLB model into ``out_dir``
+    (the CLI gives the temporary folder of :func:`p4base.atomic.output_folder`).
 
-    Everything is computed in memory first; each file is then written atomically.
+    Everything is computed in memory first; each file is then written atomically. A map file
+    that breaks its own contract (``maps.validate``: an empty envelope, no feasible point, NaN
+    where the machine runs) raises :class:`DesignError`: it is not a design.
     """
     from .report import figures, markdown_report
 
@@ -61,7 +67,13 @@ def write_outputs(res, out_dir: Path, quiet: bool = True) -> list[Path]:
     if res.maps is not None:
         from maps.io import write_map_file
 
+        from maps.validate import check_map_file
+
         written.append(write_map_file(out_dir / "maps.h5", res.maps, res.spec_text, meta["generator"]))
+        found = check_map_file(written[-1])
+        if found:
+            more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
+            raise DesignError(f"the machine's maps are not a result: {found[0]}{more}")
     for name, data in files.items():
         written.append(atomic_write_bytes(out_dir / name, data))
     return written
@@ -94,7 +106,9 @@ def main(argv: list[str] | None = None) -> int:
         if out_dir.exists() and not out_dir.is_dir():
             raise SpecError(f"-o {out_dir}: exists and is not a folder")
         if args.quiet:
-            res = run_design(spec, text)
+            with output_folder(out_dir, f"design-motor {__version__}") as tmp:  # an unwritable target fails first
+                res = run_design(spec, text)
+                files = write_outputs(res, tmp)
         else:
             from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -108,19 +122,20 @@ def main(argv: list[str] | None = None) -> int:
                 def progress(stage: str) -> None:
                     bar.update(task, description=stage, completed=stages.index(stage))
 
-                res = run_design(spec, text, progress=progress)
-                progress("report and figures")
-                files = write_outputs(res, out_dir)
+                with output_folder(out_dir, f"design-motor {__version__}") as tmp:
+                    res = run_design(spec, text, progress=progress)
+                    progress("report and figures")
+                    files = write_outputs(res, tmp)
                 bar.update(task, description="done", completed=len(stages))
-    except (SpecError, DesignError, WindingError) as e:
+    except (SpecError, DesignError, WindingError, OutputError) as e:
         sys.stderr.write(f"design-motor: error: {e}\n")
         return 2
-    if args.quiet:
-        files = write_outputs(res, out_dir)
+    except OSError as e:  # reading: the spec, a cycle file
+        sys.stderr.write(f"design-motor: error: {e.filename or args.spec}: {describe(e)}\n")
+        return 2
     if not args.quiet:
         sys.stderr.write(f"wrote {len(files)} files to {out_dir}/ (report.md, design.json, maps.h5, figures)\n")
     return 0
-
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

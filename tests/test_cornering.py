@@ -298,7 +298,7 @@ def test_cli_writes_the_study(tmp_path, seed_map_path):
     out = tmp_path / "corn"
     r = _cli(SPEC, "-o", out, "--motor-map", seed_map_path)
     assert r.returncode == 0, r.stderr
-    names = {p.name for p in out.iterdir()}
+    names = {p.name for p in out.iterdir()} - {".p4-output.json"}  # the run's manifest (p4base.atomic)
     assert {"cornering.md", "cornering.json", "cornering.h5", "fig_5_3_open_loop_70kmh.png", "fig_5_7_10_yaw_moment_maps.png",
             "fig_5_14_15_thresholds_50kmh.png"} <= names  # fmt: skip
     assert not [n for n in names if n.startswith(".")]  # no temporary left

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from p4base.units import G, KMH
+from p4base.units import KMH
 from vehicle.driveline.analysis import discretise, frf, indexes, simulate, vdv
 from vehicle.driveline.model import assemble
 from vehicle.driveline.spec import DrivelineSpec
@@ -362,7 +362,7 @@ def test_cli_writes_the_study(tmp_path, seed_map_path):
     assert {"low_frequency_gain_ice", "eq_6_11", "low_frequency_gain_emp4", "split", "active_damping"} <= set(p4)
     assert all({"k", "indexes"} <= set(x) for x in p4["split"])
     assert {"without", "with"} <= set(p4["active_damping"]["indexes"])
-    names = {p.name for p in out.iterdir()}
+    names = {p.name for p in out.iterdir()} - {".p4-output.json"}  # the run's manifest (p4base.atomic)
     assert {"driveability.md", "driveability.h5", "fig_6_15_modal_energy.png", "fig_6_7_8_frf_gears.png"} <= names
     assert not [n for n in names if n.startswith(".")]
 

@@ -71,7 +71,7 @@ def test_every_csv_column_of_a_car_run_names_its_unit(tmp_path, vehicle_spec):
     units = ("_J", "_kg", "_Ah", "_m2_s", "_m_s", "_s", "_m", "_rad_s", "_Nm", "_kg_s", "_N", "_1", "_A", "_V", "_K", "_degC")
     for name in ("energy.csv", "trace_nedc.csv"):
         header = next(csv.reader((tmp_path / name).open()))
-        cols = [c for c in header if c not in ("cycle", "car")]
+        cols = [c for c in header if c not in ("cycle", "car", "follows_cycle")]  # labels and a 0/1 flag
         assert cols and all(c.endswith(units) for c in cols), [c for c in cols if not c.endswith(units)]
     energy = next(csv.reader((tmp_path / "energy.csv").open()))
     assert "road_load_J" in energy and "fuel_mass_kg" in energy and "distance_m" in energy

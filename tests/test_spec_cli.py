@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from motor_design.cli import main
+from p4base.atomic import MANIFEST
 from motor_design.spec import Spec, SpecError, load_spec, parse_spec, spec_to_dict
 
 from .conftest import EXAMPLES, ROOT
@@ -70,10 +71,20 @@ def test_bad_input_one_line_exit_2_no_output(tmp_path, seed_spec_text, case):
     assert not out.exists()
 
 
-def test_design_that_cannot_reach_its_torque(tmp_path, seed_spec_text):
+def test_design_torque_beyond_its_range(tmp_path, seed_spec_text):
     proc, out = _run_cli(tmp_path, _mutate(seed_spec_text, "motor", "design_torque_Nm", 1e9))
     assert proc.returncode == 2
-    assert "design_torque_Nm = 1e+09: no rotor radius up to 1 m reaches it" in proc.stderr
+    assert "motor.design_torque_Nm = 1000000000.0: Input should be less than or equal to 2000" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_design_that_cannot_reach_its_torque(tmp_path, seed_spec_text):
+    """2000 N m on the seed's 48 V bus: a rotor is found, but no magnet gives psi_m / L_d above
+    the current limit; one line, nothing written."""
+    proc, out = _run_cli(tmp_path, _mutate(seed_spec_text, "motor", "design_torque_Nm", 2000))
+    assert proc.returncode == 2
+    assert "optimise_magnet_length: psi_m / L_d stays below i_max" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not out.exists()
 
@@ -156,8 +167,10 @@ def test_examples_run_end_to_end(tmp_path, example):
         capture_output=True, text=True, cwd=ROOT,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    names = {p.name for p in tmp_path.iterdir()}
+    names = {p.name for p in tmp_path.iterdir()} - {MANIFEST}
     assert not [n for n in names if n.startswith(".")]  # no temporary files left
+    assert not [p for p in tmp_path.parent.iterdir() if p.name.startswith(f".{tmp_path.name}.")]  # nor beside it
+    assert set(json.loads((tmp_path / MANIFEST).read_text())["files"]) == names  # the manifest names this run's files
     maps_files = {"maps.h5", "fig_3_22_circle_diagram.png", "fig_3_23_torque_speed.png", "fig_3_24_current_density.png",
                   "fig_3_25_phase_current.png", "fig_3_26_dc_current.png", "efficiency_map.png"}  # fmt: skip
     assert {"design.json", "report.md"} | maps_files <= names

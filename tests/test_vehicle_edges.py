@@ -113,3 +113,28 @@ def test_regression_a_machine_past_its_map_is_flagged(vehicle_spec):
     assert any("past its map" in w for w in run.warnings)
     ok = run_cycle(plant if False else build_plant(vehicle_spec), build_configs(vehicle_spec, 1), "wltc_class3b", dt=0.1)
     assert ok.p4_overspeed_time[0] == 0.0 and ok.warnings == []
+
+
+def test_a_car_that_cannot_follow_its_cycle_is_not_reported_as_a_result(tmp_path, seed_map_path, capsys):
+    """Issue 13: US06 on a 10 % grade is beyond the 1.4 l engine (11.9 of 12.9 km driven): the
+    run's files are written with the flag (report first, energy.csv follows_cycle 0), and the
+    command says so on stderr with exit code 3, not "wrote 3 files" and 0."""
+    import csv
+
+    from vehicle.cli import main
+
+    from .conftest import EXAMPLES
+
+    out = tmp_path / "run"
+    code = main(["run", str(EXAMPLES / "vehicle" / "c_suv_p4.yaml"), "--motor-map", str(seed_map_path), "--cycle", "us06",
+                 "--grade-percent", "10", "--no-plots", "-o", str(out)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 3
+    assert "not a result: us06: the car drove" in err and "cannot follow the cycle" in err
+    report = (out / "report.md").read_text()
+    assert report.index("## Warnings") < report.index("| cycle |") and "its fuel is not a result" in report
+    rows = list(csv.DictReader((out / "energy.csv").open()))
+    assert [r["follows_cycle"] for r in rows] == ["0", "0"]
+    code = main(["run", str(EXAMPLES / "vehicle" / "c_suv_p4.yaml"), "--motor-map", str(seed_map_path), "--cycle", "nedc",
+                 "--no-plots", "-o", str(out)])  # fmt: skip
+    assert code == 0 and [r["follows_cycle"] for r in csv.DictReader((out / "energy.csv").open())] == ["1", "1"]

@@ -6,8 +6,13 @@
     p4-vehicle cornering vehicle.yaml -o out/cornering        # seed 5, Figs 5.3-5.20
     p4-vehicle driveability vehicle.yaml -o out/driveability  # seed 6, Figs 6.6-6.19, Table 6.1
 
-Bad input gives one line naming the field and exit code 2; outputs are written to temporary
-names and renamed into place.
+Bad input, or an output that cannot be written, gives one line naming the field or the path
+and exit code 2. The output folder is replaced as a whole (``p4base.atomic.output_folder``):
+after an error, or a kill at any moment, it holds the previous complete run or the new one.
+
+Exit codes: 0 done; 2 bad input or an output that cannot be written (nothing written); 3 the
+files are written but a run is not a result (``run``: a car that cannot follow its cycle; the
+report and ``energy.csv`` flag it, stderr says which).
 """
 
 from __future__ import annotations
@@ -17,6 +22,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+from p4base.atomic import OutputError, describe
 
 __all__ = ["main"]
 
@@ -85,12 +92,12 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _positive(name, values):
+def _positive(name, values, most):
     from p4base.specio import SpecError
 
     for v in values or ():
-        if not v > 0:
-            raise SpecError(f"--{name} = {v:g}: must be > 0")
+        if not 0 < v <= most:
+            raise SpecError(f"--{name} = {v:g}: allowed above 0, up to {most:g}")
 
 
 def _prepare_kernel(spec) -> None:
@@ -129,20 +136,14 @@ def _motor_maps(spec):
         raise SpecError(f"rear_axle.motor_map = {spec.rear_axle.motor_map}: cannot read ({e.strerror or e})") from None
 
 
-def _cornering(spec, args) -> list:
+def _cornering(spec, args, out) -> list:
     """The chapter-5 study: the car from the spec and its map file, then the report."""
     from rich.progress import Progress
 
-    from p4base.specio import SpecError
 
     from .cornering.model import CFL, build_car
     from .cornering.study import run_cornering_study, write_cornering_report
 
-    if not (np.isfinite(args.dt) and 1e-5 <= args.dt <= 5e-3):
-        raise SpecError(f"--dt = {args.dt:g}: allowed 1e-5 to 5e-3 s (the wheels' slip dynamics need a short step)")
-    if args.fixed_step and args.dt > 1.5e-3:
-        raise SpecError(f"--dt = {args.dt:g} with --fixed-step: at most 1.5e-3 s (RK4 is unstable on the wheels' slip "
-                        "dynamics above it at low speed)")  # fmt: skip
     car = build_car(spec, _motor_maps(spec))
     with Progress(transient=True) as bar:
         task = bar.add_task("cornering", total=1)
@@ -151,7 +152,97 @@ def _cornering(spec, args) -> list:
             bar.update(task, completed=i, total=n, description=(label if i else label + " (first use: compiling)")[:60])
 
         study = run_cornering_study(car, dt=args.dt, cfl=0.0 if args.fixed_step else CFL, progress=tick)
-    return write_cornering_report(study, args.out, plots=not args.no_plots)
+    return write_cornering_report(study, out, plots=not args.no_plots)
+
+
+def _check_options(args) -> None:
+    """The command line's own values, before anything long starts (bad input never waits for a
+    compilation) and before an output folder exists."""
+    from p4base.specio import SpecError
+
+    if args.command == "run":
+        if args.grade_percent is not None and not (np.isfinite(args.grade_percent) and abs(args.grade_percent) <= 50):
+            raise SpecError(f"--grade-percent = {args.grade_percent:g}: must be finite, between -50 and 50")
+        if not 1 <= args.repeat <= 100:
+            raise SpecError(f"--repeat = {args.repeat}: allowed 1 to 100")
+        from p4base.cycles import load_cycle
+
+        for name in args.cycle:
+            load_cycle(name)
+    elif args.command == "braking-study":
+        _positive("speeds-kmh", args.speeds_kmh, 250)
+        _positive("decelerations", args.decelerations, 15)
+    elif args.command == "battery-sizing":
+        from p4base.cycles import load_cycle
+
+        for name in args.cycles or ():
+            load_cycle(name)
+        _positive("speeds-kmh", args.speeds_kmh, 200)
+        _positive("strings", args.strings, 100)
+        if not (np.isfinite(args.dt) and 1e-3 <= args.dt <= 1.0):
+            raise SpecError(f"--dt = {args.dt:g}: allowed 1e-3 to 1 s")
+        for z in args.soc0_percent or ():
+            if not 0 < z < 100:
+                raise SpecError(f"--soc0-percent = {z:g}: must be between 0 and 100")
+    elif args.command == "cornering":
+        if not (np.isfinite(args.dt) and 1e-5 <= args.dt <= 5e-3):
+            raise SpecError(f"--dt = {args.dt:g}: allowed 1e-5 to 5e-3 s (the wheels' slip dynamics need a short step)")
+        if args.fixed_step and args.dt > 1.5e-3:
+            raise SpecError(f"--dt = {args.dt:g} with --fixed-step: at most 1.5e-3 s (RK4 is unstable on the wheels' slip "
+                            "dynamics above it at low speed)")  # fmt: skip
+
+
+def _command(spec, args, out) -> tuple[list, list[str]]:
+    """Run the command and write its files into ``out``; the files, and a line for each run
+    that is not a result (a car that cannot follow its cycle)."""
+
+    if args.command == "cornering":
+        return _cornering(spec, args, out), []
+    if args.command == "driveability":
+        from .driveline.report import write_driveability_report
+        from .driveline.study import run_driveability_study
+
+        from rich.progress import Progress
+
+        motor = _motor_maps(spec)
+        with Progress(transient=True) as bar:  # about ten steps of about a second each
+            task = bar.add_task("driveability", total=10)
+            study = run_driveability_study(spec, motor, progress=lambda i, n, label: bar.update(task, completed=i, total=n,
+                                                                                                  description=label))  # fmt: skip
+        return write_driveability_report(study, out, plots=not args.no_plots), []
+    _prepare_kernel(spec)
+    if args.command == "braking-study":
+        from .studies.braking import (
+            DEFAULT_DECELERATIONS,
+            DEFAULT_SPEEDS_KMH,
+            run_braking_study,
+            write_braking_report,
+        )
+
+        motor = None
+        if args.map_limits:
+            from .spec import motor_tables
+
+            motor = motor_tables(spec)
+        study = run_braking_study(spec, args.speeds_kmh or DEFAULT_SPEEDS_KMH, args.decelerations or DEFAULT_DECELERATIONS,
+                                  ideal_machines=not args.map_limits, motor=motor)  # fmt: skip
+        files = write_braking_report(study, out, plots=not args.no_plots)
+    elif args.command == "battery-sizing":
+        from .studies.battery_sizing import SIZING_CYCLES
+        from .studies.sizing_report import run_sizing_study, write_sizing_report
+
+        res = run_sizing_study(spec, cycles=args.cycles or SIZING_CYCLES, strings=args.strings,
+                               soc0=None if args.soc0_percent is None else [z / 100 for z in args.soc0_percent],
+                               speeds_kmh=args.speeds_kmh, dt=args.dt, scheduler=args.scheduler)  # fmt: skip
+        files = write_sizing_report(res, out, spec_text=args.spec.read_text(), plots=not args.no_plots)
+    else:
+        from .report import run_and_report
+
+        grade = None if args.grade_percent is None else args.grade_percent / 100
+        files, not_results = run_and_report(spec, args.cycle, out, repeat=args.repeat, plots=not args.no_plots, grade=grade,
+                                            progress=True)  # fmt: skip
+        return files, not_results
+    return files, []
 
 
 def main(argv=None) -> int:
@@ -163,79 +254,24 @@ def main(argv=None) -> int:
         spec = load_vehicle_spec(args.spec)
         if args.motor_map is not None:  # drive the car with another machine
             spec = spec.model_copy(update={"rear_axle": spec.rear_axle.model_copy(update={"motor_map": str(args.motor_map)})})
-        if args.command == "run":  # cheap checks first: bad input never waits for a compilation
-            if args.grade_percent is not None and not (np.isfinite(args.grade_percent) and abs(args.grade_percent) <= 50):
-                raise SpecError(f"--grade-percent = {args.grade_percent:g}: must be finite, between -50 and 50")
-            if args.repeat < 1:
-                raise SpecError(f"--repeat = {args.repeat}: must be >= 1")
-            from p4base.cycles import load_cycle
+        _check_options(args)
+        from p4base.atomic import output_folder
 
-            for name in args.cycle:
-                load_cycle(name)
-        if args.command == "cornering":
-            files = _cornering(spec, args)
-            print(f"wrote {len(files)} files to {args.out}/")
-            return 0
-        if args.command == "driveability":
-            from .driveline.report import write_driveability_report
-            from .driveline.study import run_driveability_study
-
-            from rich.progress import Progress
-
-            motor = _motor_maps(spec)
-            with Progress(transient=True) as bar:  # about ten steps of about a second each
-                task = bar.add_task("driveability", total=10)
-                study = run_driveability_study(spec, motor, progress=lambda i, n, label: bar.update(task, completed=i, total=n,
-                                                                                                      description=label))  # fmt: skip
-            files = write_driveability_report(study, args.out, plots=not args.no_plots)
-            print(f"wrote {len(files)} files to {args.out}/")
-            return 0
-        _prepare_kernel(spec)
-        if args.command == "braking-study":
-            _positive("speeds-kmh", args.speeds_kmh)
-            _positive("decelerations", args.decelerations)
-            from .studies.braking import (
-                DEFAULT_DECELERATIONS,
-                DEFAULT_SPEEDS_KMH,
-                run_braking_study,
-                write_braking_report,
-            )
-
-            motor = None
-            if args.map_limits:
-                from .spec import motor_tables
-
-                motor = motor_tables(spec)
-            study = run_braking_study(spec, args.speeds_kmh or DEFAULT_SPEEDS_KMH, args.decelerations or DEFAULT_DECELERATIONS,
-                                      ideal_machines=not args.map_limits, motor=motor)  # fmt: skip
-            files = write_braking_report(study, args.out, plots=not args.no_plots)
-        elif args.command == "battery-sizing":
-            _positive("speeds-kmh", args.speeds_kmh)
-            _positive("strings", args.strings)
-            _positive("dt", [args.dt])
-            for z in args.soc0_percent or ():
-                if not 0 < z < 100:
-                    raise SpecError(f"--soc0-percent = {z:g}: must be between 0 and 100")
-            from .studies.battery_sizing import SIZING_CYCLES
-            from .studies.sizing_report import run_sizing_study, write_sizing_report
-
-            res = run_sizing_study(spec, cycles=args.cycles or SIZING_CYCLES, strings=args.strings,
-                                   soc0=None if args.soc0_percent is None else [z / 100 for z in args.soc0_percent],
-                                   speeds_kmh=args.speeds_kmh, dt=args.dt, scheduler=args.scheduler)  # fmt: skip
-            files = write_sizing_report(res, args.out, spec_text=args.spec.read_text(), plots=not args.no_plots)
-        else:
-            from .report import run_and_report
-
-            grade = None if args.grade_percent is None else args.grade_percent / 100
-            files = run_and_report(spec, args.cycle, args.out, repeat=args.repeat, plots=not args.no_plots, grade=grade, progress=True)
-    except SpecError as e:
+        with output_folder(args.out, f"p4-vehicle {args.command}") as out:
+            files, not_results = _command(spec, args, out)
+    except (SpecError, OutputError) as e:
         print(f"p4-vehicle: error: {e}", file=sys.stderr)
         return 2
     except (ValueError, KeyError) as e:  # e.g. an unknown cycle name or a bad cycle file
         print(f"p4-vehicle: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:  # reading: a spec, a cycle or a map file
+        print(f"p4-vehicle: error: {e.filename or args.spec}: {describe(e)}", file=sys.stderr)
+        return 2
     print(f"wrote {len(files)} files to {args.out}/")
-    return 0
+    for line in not_results:
+        print(f"p4-vehicle: not a result: {line}", file=sys.stderr)
+    return 3 if not_results else 0
 
 
 if __name__ == "__main__":

@@ -29,10 +29,20 @@ def _column(name: str, unit: str) -> str:
     return f"{name}_{suffix or '1'}"
 
 
+FOLLOW_FRACTION = 0.98
+"""A run that covers less of the cycle's distance than this does not follow it: 2 % is about
+a minute of WLTC driving lost, far outside the trace tolerance of the test procedures
+(+-2 km/h, +-1 s in UN ECE R154), so only a car that cannot keep up falls short of it."""
+
+
 def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool = True, grade: float | None = None,
-                   progress: bool = False) -> list[Path]:  # fmt: skip
+                   progress: bool = False) -> tuple[list[Path], list[str]]:  # fmt: skip
     """Run the spec's strategy and the conventional car on each cycle (``grade``: a constant
-    tan(alpha) replacing the cycles' own) and write the report, CSVs and figures."""
+    tan(alpha) replacing the cycles' own) and write the report, CSVs and figures.
+
+    Returns the files and the runs that are not a result: a car that drove less than
+    ``FOLLOW_FRACTION`` of a cycle's distance (one line each; the report puts them first and
+    ``energy.csv`` flags them in ``follows_cycle``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     plant = build_plant(spec)
@@ -46,7 +56,7 @@ def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool 
            "gearbox, driver). Energies in kJ. Balance: work in minus stored and dissipated, over the traction energy."), "",
            "| cycle | car | fuel [l/100 km] | SoC-corrected | vs conventional | SoC end - start | regen at DC [kJ] | RMS / max speed error [km/h] | balance |",
            "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    warnings = []
+    warnings, not_followed = [], []
     from rich.progress import Progress
 
     bar = Progress(transient=True, disable=not progress)
@@ -59,9 +69,12 @@ def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool 
             cyc = replace(cyc, grade=np.full(cyc.time.shape, float(grade)))
         run = run_cycle(plant, cfg, cyc, dt=dt, repeat=repeat, record=True, sample_every=every)
         warnings += [f"{run.cycle}: {w}" for w in run.warnings]
-        if np.any(run.distance < 0.98 * run.distance_reference):
-            warnings.append(f"{run.cycle}: the car drove {run.distance.min() / 1e3:.2f} km of the cycle's "
-                            f"{run.distance_reference[0] / 1e3:.2f} km: it cannot follow the cycle")  # fmt: skip
+        follows = run.distance >= FOLLOW_FRACTION * run.distance_reference
+        if not np.all(follows):
+            line = (f"{run.cycle}: the car drove {run.distance.min() / 1e3:.2f} km of the cycle's "
+                    f"{run.distance_reference[0] / 1e3:.2f} km: it cannot follow the cycle, its fuel is not a result")  # fmt: skip
+            warnings.append(line)
+            not_followed.append(line)
         fuel = run.fuel_l_per_100km
         corrected = soc_corrected_fuel(plant, run.energy, run.distance)
         for k, label in enumerate((spec.ems.strategy, "conventional")):
@@ -70,7 +83,7 @@ def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool 
             md.append(f"| {run.cycle} | {label} | {fuel[k]:.2f} | {corrected[k]:.2f} | {rel:+.1f} % | {100 * dsoc:+.1f} % | "
                       f"{-run.energy['regen_electric'][k] / 1e3:.0f} | {run.speed_error_rms[k]:.3f} / {run.speed_error_max[k]:.2f} | "
                       f"{run.balance_residual[k]:.1e} |")  # fmt: skip
-            rows.append([run.cycle, label] + [f"{run.energy[t][k]:.6g}" for t in ENERGY_TERMS])
+            rows.append([run.cycle, label, str(int(follows[k]))] + [f"{run.energy[t][k]:.6g}" for t in ENERGY_TERMS])
         trace_csv = "time_s," + ",".join(_column(f, TRACE_UNITS[f]) for f in TRACE_FIELDS if f != "t") + "\n"
         tr = run.trace
         for i in range(tr["t"].shape[1]):
@@ -90,10 +103,10 @@ def run_and_report(spec: VehicleSpec, cycles, out, repeat: int = 1, plots: bool 
            "Chain the cycle (--repeat 3) for a charge-sustaining run."), "", "Energy terms (work in: " + ", ".join(SOURCES) + "; stored and dissipated: " + ", ".join(SINKS) + ") are in "
            "`energy.csv` (SI: J unless the column name says otherwise); the time histories (1 s samples) in "
            "`trace_<cycle>.csv`; every column name ends with its unit.", ""]  # fmt: skip
-    header = "cycle,car," + ",".join(_column(t, ENERGY_UNITS[t]) for t in ENERGY_TERMS)
+    header = "cycle,car,follows_cycle," + ",".join(_column(t, ENERGY_UNITS[t]) for t in ENERGY_TERMS)
     written.append(atomic_write_text(out / "energy.csv", header + "\n" + "\n".join(",".join(r) for r in rows) + "\n"))
     written.append(atomic_write_text(out / "report.md", "\n".join(md) + "\n"))
-    return written
+    return written, not_followed
 
 
 def _history_figure(run, spec, path):

@@ -205,9 +205,9 @@ def manoeuvre_id(r: ManoeuvreResult) -> str:
 
 
 def _write_h5(study: CorneringStudy, path: Path) -> None:
-    import h5py
+    from maps.io import h5_create
 
-    with h5py.File(path, "w") as f:
+    with h5_create(path) as f:
         f.attrs["description"] = "Braking in a turn, 8-DOF car with Magic Formula tyres (seed chapter 5)"
         f.attrs["conventions"] = study_json(study)["conventions"]
         g = f.create_group("delta_mz_map")

@@ -118,9 +118,9 @@ def study_json(st: DriveabilityStudy) -> dict:
 
 
 def _write_h5(st: DriveabilityStudy, path: Path) -> None:
-    import h5py
+    from maps.io import h5_create
 
-    with h5py.File(path, "w") as f:
+    with h5_create(path) as f:
         f.attrs["description"] = "Driveability: coupled torsional-longitudinal driveline (seed chapter 6)"
         fr = f.create_dataset("frequency", data=FREQS)
         fr.attrs["units"] = "Hz"

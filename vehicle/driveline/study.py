@@ -9,10 +9,8 @@ file) and runs every analysis; ``write_driveability_report`` writes ``driveabili
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -23,7 +21,7 @@ from ..tyre import TyreModel
 from .analysis import clusters, clutch_engagement, discretise, frf, indexes, simulate
 from .model import Driveline, assemble, equivalent_mass
 
-__all__ = ["DriveabilityStudy", "run_driveability_study", "write_driveability_report"]
+__all__ = ["DriveabilityStudy", "run_driveability_study"]
 
 SPEED = 20 * KMH  # seed 6.3: the damped FRFs and Table 6.1 at 20 km/h
 STEP_TORQUE = 150.0  # N m of engine torque in the step responses (Table 6.1; the seed's value is not given)

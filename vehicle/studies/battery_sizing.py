@@ -360,12 +360,12 @@ def delta_soc_matrix(spec: VehicleSpec, plant, cycles, strings: float, soc0: flo
 
 def save_sweep(path, sweep: SpeedSweep, capacity: CapacitySweep | None = None, spec_text: str = "") -> Path:
     """Results with their inputs in one HDF5 file (written to a temporary name, renamed)."""
-    import h5py
 
+    from maps.io import h5_create
     from p4base.atomic import atomic_path
 
     path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+    with atomic_path(path) as tmp, h5_create(tmp) as f:
         f.attrs["spec_yaml"] = spec_text
         f.attrs["method"] = "seed 4.4.3-4.4.4: V_max,PE x capacity x SoC0, three chained cycles, last minus previous"
         g = f.create_group("speed_sweep")

@@ -9,9 +9,11 @@ Input: a long table over a regular (speed, torque) grid and a torque envelope:
 Columns carry their unit in the name; an unknown unit or a missing column is an error that
 names the column, a non-monotonic or irregular axis one that names the row. What the input
 does not give (currents, voltages, loss split...) stays NaN and is listed in the file's
-``/machine`` attribute ``missing_fields``: nothing is invented. Losses and efficiency are
-converted into each other where one is given, and the DC current follows from the power
-balance when a DC voltage is given.
+``/machine`` attribute ``missing_fields``: nothing is invented, with one exception said in the
+file: an efficiency gives no loss where the shaft power is zero (zero torque, standstill), so
+the loss there is interpolated (``_loss_at_zero_power``; attribute ``loss_at_zero_power``).
+Losses and efficiency are converted into each other where one is given, and the DC current
+follows from the power balance when a DC voltage is given.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from .schema import ENVELOPE_FIELDS, GRID_FIELDS, OperatingMaps
 __all__ = ["ImportError_", "read_table", "import_csv_maps"]
 
 RPM = np.pi / 30
+MAX_CSV_BYTES = 100_000_000  # a 1000 x 1000 grid with twenty columns is about 200 MB of text; 100 MB is plenty
 
 
 class ImportError_(ValueError):
@@ -35,31 +38,42 @@ class ImportError_(ValueError):
 
 def read_table(path) -> tuple[list[str], np.ndarray, list[int]]:
     """Columns, float data (NaN for empty cells) and the file line number of each row."""
+    from p4base.specio import SpecError, read_limited
+
     path = Path(path)
     if not path.exists():
         raise ImportError_(f"{path}: no such file")
+    try:
+        text = read_limited(path, MAX_CSV_BYTES, "a CSV map").decode("utf-8-sig")
+    except SpecError as e:
+        raise ImportError_(str(e)) from None
+    except UnicodeDecodeError as e:
+        raise ImportError_(f"{path.name}: not UTF-8 text (byte {e.start}); save the CSV as UTF-8") from None
     rows, lines, header = [], [], None
-    with open(path, newline="") as f:
-        for lineno, raw in enumerate(csv.reader(f), start=1):
-            if not raw or (raw[0].strip().startswith("#")):
+    for lineno, raw in enumerate(csv.reader(text.splitlines()), start=1):
+        if not raw or (raw[0].strip().startswith("#")):
+            continue
+        cells = [c.strip() for c in raw]
+        if header is None:
+            header = cells
+            continue
+        if len(cells) != len(header):
+            raise ImportError_(f"{path.name}: row {lineno}: {len(cells)} cells, the header has {len(header)}")
+        vals = []
+        for col, c in zip(header, cells):
+            if c == "":
+                vals.append(np.nan)
                 continue
-            cells = [c.strip() for c in raw]
-            if header is None:
-                header = cells
-                continue
-            if len(cells) != len(header):
-                raise ImportError_(f"{path.name}: row {lineno}: {len(cells)} cells, the header has {len(header)}")
-            vals = []
-            for col, c in zip(header, cells):
-                if c == "":
-                    vals.append(np.nan)
-                    continue
-                try:
-                    vals.append(float(c))
-                except ValueError:
-                    raise ImportError_(f"{path.name}: row {lineno}, column {col}: not a number: {c!r}") from None
-            rows.append(vals)
-            lines.append(lineno)
+            try:
+                x = float(c)
+            except ValueError:
+                raise ImportError_(f"{path.name}: row {lineno}, column {col}: not a number: {c!r}") from None
+            if not np.isfinite(x):
+                raise ImportError_(f"{path.name}: row {lineno}, column {col}: {c!r} is not a finite number (leave the cell "
+                                   "empty where there is no data)")  # fmt: skip
+            vals.append(x)
+        rows.append(vals)
+        lines.append(lineno)
     if header is None or not rows:
         raise ImportError_(f"{path.name}: no header or no data rows")
     return header, np.array(rows, dtype=float), lines
@@ -92,6 +106,27 @@ def _axis(path, name, values, lines):
         k = int(np.argmax(d <= 0)) + 1
         raise ImportError_(f"{Path(path).name}: row {lines[k]}, column {name}: the axis must increase strictly "
                            f"({values[k - 1]:g} then {values[k]:g})")  # fmt: skip
+
+
+def _loss_at_zero_power(loss, zero, torque):
+    """Fill the loss where the shaft power is zero (zero torque, or standstill), which an
+    efficiency cannot give: linear in torque between the neighbouring points of the same speed
+    (held flat past the ends), and at a speed with no other point (standstill) the next speed's
+    row. The machine's no-load loss and its standstill copper loss are what is estimated; the
+    file's ``/machine`` attribute ``loss_at_zero_power`` says it was."""
+    loss = loss.copy()
+    filled = np.zeros(loss.shape[0], bool)
+    for i in range(loss.shape[0]):
+        known = np.isfinite(loss[i]) & ~zero[i]
+        if known.any():
+            loss[i, zero[i]] = np.interp(torque[zero[i]], torque[known], loss[i, known])
+            filled[i] = True
+    if filled.any():
+        rows = np.flatnonzero(filled)
+        for i in np.flatnonzero(~filled):
+            j = rows[np.argmin(np.abs(rows - i))]
+            loss[i, zero[i]] = np.interp(torque[zero[i]], torque[np.isfinite(loss[j])], loss[j, np.isfinite(loss[j])])
+    return loss
 
 
 def import_csv_maps(map_csv, envelope_csv, dc_voltage: float | None = None, name: str = "imported") -> OperatingMaps:
@@ -139,6 +174,7 @@ def import_csv_maps(map_csv, envelope_csv, dc_voltage: float | None = None, name
         raise ImportError_(f"{fname}: row {lines[k]}, column efficiency_percent: {100 * eff[k]:g} > 100; an efficiency "
                            "cannot exceed 100 %")  # fmt: skip
     p_mech = W * T
+    interpolated = False
     if loss is not None:
         loss = loss.reshape(shape)
         if np.nanmin(loss) < 0:
@@ -146,8 +182,18 @@ def import_csv_maps(map_csv, envelope_csv, dc_voltage: float | None = None, name
             raise ImportError_(f"{fname}: row {lines[k]}, column loss_W: negative loss {loss.ravel()[k]:g}")
     elif eff is not None:
         e = eff.reshape(shape)
+        if np.nanmin(e) <= 0:
+            k = int(np.nanargmin(eff))
+            raise ImportError_(f"{fname}: row {lines[k]}, column efficiency: {eff[k]:g}; an efficiency is above 0 "
+                               "(give loss_W where the machine only dissipates)")  # fmt: skip
         with np.errstate(divide="ignore", invalid="ignore"):
             loss = np.where(p_mech > 0, p_mech * (1 / e - 1), np.where(p_mech < 0, -p_mech * (1 - e), np.nan))
+        zero_power = (p_mech == 0) & np.isfinite(e)
+        if zero_power.any():
+            loss = _loss_at_zero_power(loss, zero_power, t_axis)
+            e = np.where(zero_power, np.nan, e)  # not defined at zero shaft power (maps.schema.efficiency)
+            eff = e.ravel()
+            interpolated = True
     elif all(n in given for n in ("p_copper", "p_iron")):
         loss = grid["p_copper"] + grid["p_iron"]
     else:
@@ -155,6 +201,8 @@ def import_csv_maps(map_csv, envelope_csv, dc_voltage: float | None = None, name
     if "p_copper" not in given and "p_iron" not in given:
         grid["p_copper"] = np.full(shape, np.nan)  # the split is not known
     feasible = np.isfinite(loss) | (np.isfinite(eff.reshape(shape)) if eff is not None else False)
+    if eff is not None:
+        feasible = np.isfinite(loss)
     if "feasible" in header:
         feasible = data[:, header.index("feasible")].reshape(shape) > 0.5
     p_el = p_mech + loss
@@ -187,6 +235,8 @@ def import_csv_maps(map_csv, envelope_csv, dc_voltage: float | None = None, name
         grid["mode"] = np.zeros(shape, np.int8)  # 0: not known (see missing_fields)
         missing.append("mode")
     machine = {"source": f"imported from {fname} and {ename}", "name": name, "missing_fields": ",".join(sorted(set(missing)))}
+    if interpolated:
+        machine["loss_at_zero_power"] = "interpolated (an efficiency gives no loss at zero shaft power)"
     if dc_voltage is not None:
         machine["V_dc"] = float(dc_voltage)
     return OperatingMaps(

@@ -122,3 +122,63 @@ def test_flipped_bytes_never_give_a_traceback(good, tmp_path_factory, offsets, v
         read_map_file(bad)
     except MapFileError as e:
         assert "\n" not in str(e)
+
+
+def _paths(f) -> list[str]:
+    out = []
+    f.visititems(lambda name, obj: out.append(name) if isinstance(obj, h5py.Dataset) else None)
+    return sorted(out)
+
+
+_ARRAYS = st.one_of(
+    st.just("delete"),
+    st.sampled_from([np.nan, np.inf, -np.inf, 0.0, -1.0, 1e300]),
+    st.tuples(st.integers(0, 3), st.sampled_from(["f8", "i4", "u1", "S4", "b1"])),  # (ndim, dtype): a wrong table
+)
+
+
+@settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_random_structural_damage_never_gives_a_traceback(good, tmp_path_factory, data):
+    """Fuzz: one to three datasets or attributes of the file deleted, filled with NaN, inf, 0,
+    -1 or 1e300, or replaced by an array of another shape or type (strings, booleans,
+    integers); the root and /machine attributes likewise. The reader gives a MapFileError (one
+    line) or a file the validator passes; nothing else escapes."""
+    bad = tmp_path_factory.mktemp("struct") / "bad.h5"
+    shutil.copy(good, bad)
+    with h5py.File(bad, "r+") as f:
+        names = _paths(f)
+        attrs = [("", k) for k in f.attrs] + [("machine", k) for k in f["machine"].attrs]
+        for _ in range(data.draw(st.integers(1, 3))):
+            change = data.draw(_ARRAYS)
+            if data.draw(st.booleans()):
+                name = data.draw(st.sampled_from(names))
+                if name not in f:
+                    continue
+                if change == "delete":
+                    del f[name]
+                elif isinstance(change, float):
+                    if f[name].dtype.kind == "f":
+                        f[name][...] = change
+                else:
+                    ndim, dtype = change
+                    shape = tuple(data.draw(st.integers(0, 5)) for _ in range(ndim))
+                    del f[name]
+                    f.create_dataset(name, data=np.zeros(shape, dtype=dtype))
+            else:
+                group, key = data.draw(st.sampled_from(attrs))
+                obj = f[group] if group else f
+                if key not in obj.attrs:
+                    continue
+                if change == "delete":
+                    del obj.attrs[key]
+                elif isinstance(change, float):
+                    obj.attrs[key] = change
+                else:
+                    obj.attrs[key] = np.zeros((2,) * change[0], dtype=change[1])
+    try:
+        read_map_file(bad)
+    except MapFileError as e:
+        assert "\n" not in str(e) and len(str(e)) < 600
+    else:
+        assert check_map_file(bad) == []

@@ -113,3 +113,35 @@ def test_what_a_killed_run_left_is_cleaned_and_a_half_swap_undone(tmp_path):
     stale_file.write_text("half")
     atomic_write_text(f, "whole")
     assert f.read_text() == "whole" and not stale_file.exists()
+
+
+@pytest.mark.parametrize("damage", ["empty envelope", "no feasible point", "NaN losses"])
+def test_maps_that_are_not_a_result_are_not_written_as_a_design(damage, seed_result, tmp_path, monkeypatch, capsys):
+    """Issue 13: a machine whose envelope is empty or whose maps are NaN ends with one line
+    and exit 2, and nothing at the output path, not "wrote 19 files"."""
+    import dataclasses
+
+    import numpy as np
+
+    import motor_design.pipeline
+    from motor_design.cli import main
+
+    from .conftest import EXAMPLES
+
+    m = seed_result.maps
+    if damage == "empty envelope":
+        m = dataclasses.replace(m, envelope={k: np.full(np.shape(v), np.nan) for k, v in m.envelope.items()})
+        expect = "empty envelope"
+    elif damage == "no feasible point":
+        m = dataclasses.replace(m, feasible=np.zeros_like(m.feasible))
+        expect = "no feasible point"
+    else:
+        m = dataclasses.replace(m, grid={**m.grid, "p_loss": np.full_like(m.grid["p_loss"], np.nan)})
+        expect = "/grid/p_loss"
+    bad = dataclasses.replace(seed_result, maps=m)
+    monkeypatch.setattr(motor_design.pipeline, "run_design", lambda *a, **k: bad)
+    out = tmp_path / "out"
+    assert main([str(EXAMPLES / "seed_48V.yaml"), "-o", str(out), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the machine's maps are not a result" in err[0] and expect in err[0], err
+    assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".out.")]

@@ -476,6 +476,12 @@ BAD_OPTIONS = [
     ["cornering", "--dt", "nan"],
     ["cornering", "--dt", "1"],
     ["cornering", "--dt", "4e-3", "--fixed-step"],
+    ["optimal", "--dt", "5"],
+    ["optimal", "--dt", "nan"],
+    ["optimal", "--soc-step", "0"],
+    ["optimal", "--soc-step", "0.5"],
+    ["optimal", "--strings", "0"],
+    ["optimal", "--cycle", "no_such_cycle"],
 ]
 
 

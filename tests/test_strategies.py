@@ -10,7 +10,7 @@ from vehicle.spec import build_configs, build_plant
 
 
 def test_the_seed_strategies_are_registered():
-    assert list(strategies.STRATEGIES) == ["conventional", "p4_regen", "p1f_regen", "simple_hybrid"]
+    assert list(strategies.STRATEGIES) == ["conventional", "p4_regen", "p1f_regen", "simple_hybrid", "ecms", "prescribed"]
     sh = strategies.get("simple_hybrid")
     assert (sh.use_p4, sh.battery_model, sh.electric_drive, sh.clutch_open_braking) == (True, True, True, True)
     assert not any(strategies.get("conventional").config_fields().values())

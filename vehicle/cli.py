@@ -5,6 +5,7 @@
     p4-vehicle battery-sizing vehicle.yaml -o out/battery_sizing  # seed 4.4, Figs 4.5-4.15
     p4-vehicle cornering vehicle.yaml -o out/cornering        # seed 5, Figs 5.3-5.20
     p4-vehicle driveability vehicle.yaml -o out/driveability  # seed 6, Figs 6.6-6.19, Table 6.1
+    p4-vehicle optimal vehicle.yaml -o out/optimal            # DP and ECMS against the rules
 
 Bad input, or an output that cannot be written, gives one line naming the field or the path
 and exit code 2. The output folder is replaced as a whole (``p4base.atomic.output_folder``):
@@ -79,6 +80,18 @@ def _parser() -> argparse.ArgumentParser:
                                    "responses and the indexes of Table 6.1, stiffness and speed sensitivity, the P4 axle "
                                    "(eqs 6.11-6.17) with the torque split and an active damping law.")  # fmt: skip
     _common(v, "out/driveability")
+    o = sub.add_parser("optimal", formatter_class=_FORMAT, help="how far the rules are from the optimum: DP and ECMS",
+                       description="The conventional car, the Simple Hybrid, ECMS tuned for charge sustenance and the "
+                                   "dynamic-programming optimum on the same forward model, each cycle known in advance "
+                                   "(vehicle/optimal): optimal.md, optimal.json, figures. About a minute per cycle.")  # fmt: skip
+    _common(o, "out/optimal")
+    o.add_argument("--cycle", nargs="+", default=["nedc", "wltc_class3b", "ftp75", "artemis"], help="cycle names or CSV files")
+    o.add_argument("--dt", type=float, default=1.0, help="time step of every strategy and of the DP [s]")
+    o.add_argument("--soc-step", type=float, default=0.001, help="the DP's SoC grid step (0-1)")
+    o.add_argument("--strings", type=int, nargs="+", default=[], help="a capacity sweep: parallel 4.4 Ah strings (5: the seed's 22 Ah)")
+    o.add_argument("--no-convergence", action="store_true", help="skip the DP at twice the grid step (the convergence check)")
+    o.add_argument("--free-final-soc", action="store_true",
+                   help="the DP may end at any SoC (default: charge-sustaining, within 0.5 %% of the start)")  # fmt: skip
     r = sub.add_parser("run", formatter_class=_FORMAT, help="drive cycles: the spec's strategy against the conventional car",
                        description="Drive the car on driving cycles with the spec's energy-management strategy and, as the "
                                    "reference, the same car without its machine: fuel, SoC, energies, time histories.",
@@ -184,6 +197,16 @@ def _check_options(args) -> None:
         for z in args.soc0_percent or ():
             if not 0 < z < 100:
                 raise SpecError(f"--soc0-percent = {z:g}: must be between 0 and 100")
+    elif args.command == "optimal":
+        from p4base.cycles import load_cycle
+
+        for name in args.cycle:
+            load_cycle(name)
+        if not (np.isfinite(args.dt) and 0.1 <= args.dt <= 1.0):
+            raise SpecError(f"--dt = {args.dt:g}: allowed 0.1 to 1 s")
+        if not (np.isfinite(args.soc_step) and 2e-4 <= args.soc_step <= 0.01):
+            raise SpecError(f"--soc-step = {args.soc_step:g}: allowed 2e-4 to 0.01 (0.02 % to 1 % of SoC)")
+        _positive("strings", args.strings, 100)
     elif args.command == "cornering":
         if not (np.isfinite(args.dt) and 1e-5 <= args.dt <= 5e-3):
             raise SpecError(f"--dt = {args.dt:g}: allowed 1e-5 to 5e-3 s (the wheels' slip dynamics need a short step)")
@@ -211,6 +234,19 @@ def _command(spec, args, out) -> tuple[list, list[str]]:
                                                                                                   description=label))  # fmt: skip
         return write_driveability_report(study, out, plots=not args.no_plots), []
     _prepare_kernel(spec)
+    if args.command == "optimal":
+        from rich.progress import Progress
+
+        from .optimal.report import write_optimal_report
+        from .optimal.study import run_optimal_study
+
+        with Progress(transient=True) as bar:
+            task = bar.add_task("optimal", total=1)
+            study = run_optimal_study(spec, cycles=args.cycle, dt=args.dt, soc_step=args.soc_step,
+                                      convergence=not args.no_convergence, strings=args.strings,
+                                      charge_sustaining=not args.free_final_soc,
+                                      progress=lambda i, n, label: bar.update(task, completed=i, total=n, description=label))  # fmt: skip
+        return write_optimal_report(study, out, plots=not args.no_plots), []
     if args.command == "braking-study":
         from .studies.braking import (
             DEFAULT_DECELERATIONS,

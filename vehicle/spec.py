@@ -230,7 +230,7 @@ def build_configs(spec: VehicleSpec, n: int = 1, **overrides) -> Configs:
         "max_electric_speed": ems.max_electric_speed, "n_parallel": float(spec.battery.n_parallel),
         "soc0": spec.battery.soc_initial, "aux_power": ems.aux_power, "kp": spec.driver.kp, "ki": spec.driver.ki,
         "coolant_temperature": spec.coolant_temperature, "battery_temperature0": spec.battery.temperature, "motor_rise0": 0.0,
-        "track_above": 0.0, "brake_only": 0.0,
+        "track_above": 0.0, "brake_only": 0.0, "ecms_s": 2.5,
     }  # fmt: skip
     names = overrides.pop("strategy", ems.strategy)
     capabilities = set(strategies.CAPABILITIES)

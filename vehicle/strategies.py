@@ -21,7 +21,7 @@ from p4base.specio import SpecError
 __all__ = ["CAPABILITIES", "STRATEGIES", "Strategy", "config_fields", "get", "register"]
 
 # the Configs fields a strategy sets (the kernel reads these, never a name)
-CAPABILITIES = ("use_p4", "use_p1f", "battery_model", "electric_drive")
+CAPABILITIES = ("use_p4", "use_p1f", "battery_model", "electric_drive", "split_law")
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,7 @@ class Strategy:
     battery_model: bool = False  # SoC, battery limits, deratings, envelope at the battery voltage
     electric_drive: bool = False  # pure electric on the P4 below V_max,PE (seed 4.3.2)
     clutch_open_braking: bool | None = None  # forced when braking electrically; None: from the spec
+    split_law: int = 0  # the P4 with the engine running: 0 never, 1 ECMS, 2 prescribed per step (vehicle.optimal)
 
     def config_fields(self) -> dict:
         """The ``Configs`` fields this strategy sets (floats, as the kernel reads them)."""
@@ -95,6 +96,19 @@ register(Strategy(
     use_p4=True, battery_model=True, electric_drive=True, clutch_open_braking=True,
 ))  # fmt: skip
 
+register(Strategy(
+    "ecms",
+    "Equivalent consumption minimisation (vehicle.optimal): each step the mode and P4 torque that minimise fuel + "
+    "s P_dc / LHV (ECMS_CANDIDATES torques), regeneration first when braking, start and stop; battery limits and "
+    "deratings as the Simple Hybrid. s (Configs.ecms_s) is tuned per cycle for charge sustenance.",
+    use_p4=True, battery_model=True, clutch_open_braking=True, split_law=1,
+))  # fmt: skip
+register(Strategy(
+    "prescribed",
+    "The mode and P4 torque given per step (simulate's split: a dynamic-programming optimum replayed, "
+    "vehicle.optimal); regeneration first when braking, start and stop, battery limits and deratings as the Simple Hybrid.",
+    use_p4=True, battery_model=True, clutch_open_braking=True, split_law=2,
+))  # fmt: skip
 
 # ---------------------------------------------------------------- braking in a turn (seed 5.4)
 @dataclass(frozen=True)

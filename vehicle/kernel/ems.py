@@ -10,13 +10,15 @@ drive, the clutch state and whether the engine runs, from the strategy's capabil
 
 from __future__ import annotations
 
+import math
+
 from p4base.chassis import equivalent_mass, reflected_inertia
 
 from ..tables import interp1, interp2
-from .components import jit, rear_torque_for
+from .components import engine_fuel, engine_max_torque, front_torque_for, jit, rear_force, rear_torque_for
 from .layout import _E, _Q, _X, LOCKED, OPEN, SLIPPING
 
-__all__ = ["choose_mode", "membership", "p4_capability"]
+__all__ = ["ECMS_CANDIDATES", "ECMS_SOC_GAIN", "choose_mode", "ecms_cost", "ecms_engine", "ecms_factor", "membership", "p4_capability"]
 
 
 @jit
@@ -121,7 +123,8 @@ def p4_capability(p, c, j, veh, x, q, record, energy, dt):
             tmax = interp1(p.m_w0, p.m_dw, p.m_tmax, w_env)
             tmin = interp1(p.m_w0, p.m_dw, p.m_tmin, w_env)
         if veh.battery_model and not veh.ideal_p4:
-            tmax, tmin = _battery_limits(p, c, j, veh, x, w_m, voc, braking, record, tmax, tmin)
+            # a split law may charge while the engine drives: both sides then
+            tmax, tmin = _battery_limits(p, c, j, veh, x, w_m, voc, braking, record or veh.split_law > 0, tmax, tmin)
             trac, regen = _deratings(p, c, j, x)
             tmax *= trac
             tmin *= regen
@@ -129,6 +132,57 @@ def p4_capability(p, c, j, veh, x, q, record, energy, dt):
     q[_Q.voc] = voc
     q[_Q.tmax_p4] = tmax
     q[_Q.tmin_p4] = tmin
+
+
+@jit
+def ecms_cost(p, q, s, fuel, t_m):
+    """ECMS's equivalent fuel flow [kg/s]: the engine's fuel plus s P_dc / LHV, the P4's DC
+    power (the map's DC current at the bus voltage of the map) weighted by the equivalence
+    factor s (negative when charging: a credit)."""
+    p_dc = interp2(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_idc, q[_Q.w_m], t_m) * p.m_vdc if t_m != 0.0 else 0.0
+    return fuel + s * p_dc / p.fuel_lhv
+
+
+ECMS_SOC_GAIN = 10.0
+"""The adaptive part of ECMS (A-ECMS): s = s0 + 10 (SoC0 - SoC), one unit of s per 10 % of
+SoC away from the start. With a constant s the Simple Hybrid's car swings from depleting to
+the traction derating (s = 3.0 on the WLTC) to charging to 87 % (s = 3.25); the feedback keeps
+it near SoC0 so that the tuning of s0 by bisection converges."""
+
+
+@jit
+def ecms_factor(c, j, x):
+    return c.ecms_s[j] + ECMS_SOC_GAIN * (c.soc0[j] - x[_X.soc])
+
+
+ECMS_CANDIDATES = 24  # P4 torques tried between the step's limits (and zero): 1/23 of the range apart
+
+
+@jit
+def ecms_engine(p, veh, q, s, ratio, w_in, F_need, can_lock):
+    """The cheapest way to drive with the engine (clutch closed): the P4 torque among
+    ``ECMS_CANDIDATES`` levels between the step's limits and zero that minimises
+    :func:`ecms_cost`, with the engine within full load and never pushed below zero torque;
+    into ``q[u_tm]``. Returns the cost (inf where the engine cannot drive)."""
+    q[_Q.u_tm] = 0.0
+    if not can_lock:
+        return math.inf if F_need > 0.0 else 0.0  # launch on the slipping clutch: no split there
+    t_hi = engine_max_torque(p, w_in)
+    tmin, tmax = q[_Q.tmin_p4], q[_Q.tmax_p4]
+    best, best_t = math.inf, 0.0
+    for i in range(ECMS_CANDIDATES + 1):
+        t_m = 0.0 if i == ECMS_CANDIDATES else tmin + (tmax - tmin) * i / (ECMS_CANDIDATES - 1)
+        F_front = F_need - rear_force(veh.i_r, veh.R, veh.eta_r, t_m)
+        if F_front < 0.0 and t_m != 0.0:
+            continue
+        t_e = front_torque_for(p, ratio, veh.R, w_in, F_front)
+        if t_e > t_hi and t_m != 0.0:
+            continue
+        cost = ecms_cost(p, q, s, engine_fuel(p, w_in, t_e), t_m)
+        if cost < best:
+            best, best_t = cost, t_m
+    q[_Q.u_tm] = best_t
+    return best
 
 
 @jit
@@ -144,12 +198,22 @@ def choose_mode(p, c, j, veh, x, q, dt):
     moving = v_pred > 0.0
     F_res, F_gr = q[_Q.F_res], q[_Q.F_gr]
     electric = False
-    if veh.electric_drive and not braking:
-        # pure electric below V_max,PE when the P4 can give the whole demand
-        if q[_Q.v_ref1] <= c.max_electric_speed[j] and q[_Q.tmax_p4] > 0.0:
-            M_e = equivalent_mass(veh.M, R, veh.J_w, veh.J_m, veh.i_r, 1.0)  # the engine decoupled
-            F_need = M_e * q[_Q.a_dem] + F_res + F_gr
-            electric = rear_torque_for(veh.i_r, R, veh.eta_r, F_need) <= q[_Q.tmax_p4]
+    if not braking and q[_Q.tmax_p4] > 0.0 and (veh.electric_drive or veh.split_law > 0):
+        # pure electric when the P4 can give the whole demand: below V_max,PE (the rules),
+        # where the split law says so (prescribed), or where it costs less (ECMS)
+        M_e = equivalent_mass(veh.M, R, veh.J_w, veh.J_m, veh.i_r, 1.0)  # the engine decoupled
+        F_el = M_e * q[_Q.a_dem] + F_res + F_gr
+        t_el = rear_torque_for(veh.i_r, R, veh.eta_r, F_el)
+        can_el = t_el <= q[_Q.tmax_p4]
+        if veh.split_law == 2:
+            electric = can_el and q[_Q.u_el] > 0.5
+        elif veh.split_law == 1:
+            M_l = M_e + reflected_inertia(veh.J_e, ratio, R, 1.0)
+            s = ecms_factor(c, j, x)
+            cost_engine = ecms_engine(p, veh, q, s, ratio, w_in, M_l * q[_Q.a_dem] + F_res + F_gr, can_lock)
+            electric = can_el and moving and ecms_cost(p, q, s, 0.0, t_el) < cost_engine
+        else:
+            electric = can_el and q[_Q.v_ref1] <= c.max_electric_speed[j]
     regen_open = braking and veh.use_p4 and veh.clutch_open_braking
     if electric or regen_open or (braking and not can_lock) or (not moving and not braking):
         clutch = OPEN

@@ -226,6 +226,8 @@ class Configs(NamedTuple):
     motor_rise0: np.ndarray  # initial winding rise above coolant [K]
     track_above: np.ndarray  # m/s: the driver's max error counts where the reference is above it
     brake_only: np.ndarray  # 1: seed 2.3 ramps: never throttle, engine in fuel cut, the machine may motor to hold the ramp
+    split_law: np.ndarray  # how the P4 shares traction with the engine: 0 never (the rules), 1 ECMS, 2 prescribed per step (u_tm, u_el)
+    ecms_s: np.ndarray  # ECMS equivalence factor s [-]: fuel-equivalent cost s P_dc / LHV of the P4's DC power
 
 FINAL_FIELDS = ("v", "soc", "winding_rise", "magnet_rise", "battery_temperature", "engine_kinetic", "gear", "soc_min", "soc_at_snapshot")
 
@@ -255,6 +257,7 @@ STEP_FIELDS = (
     "t_e", "t_crank", "t_p1f", "t_m", "t_clutch", "F_brake", "drag", "avail",  # the torque split
     "F_front_drive", "F_rear_drive", "a", "v1", "hold", "sat",  # the plant's response
     "fuel", "w_e_end", "p_p4", "loss", "i_b", "v_b",  # fuel flow, engine speed at the end, P4 DC power and loss, battery
+    "u_tm", "u_el",  # the split law's P4 torque while the engine drives, and pure electric (1) or not: prescribed or chosen
 )  # fmt: skip
 _Q = _index("StepIndex", STEP_FIELDS)
 
@@ -286,3 +289,4 @@ class Vehicle(NamedTuple):
     start_stop: bool
     friction_brakes: bool
     clutch_open_braking: bool
+    split_law: int  # Configs.split_law

@@ -32,6 +32,7 @@ def vehicle_constants(p, c, j):
         c.wheelbase[j], c.cg_to_front[j], c.cg_height[j], c.friction[j],
         use_p4, use_p1f, c.ideal_p4[j] > 0.5, c.ideal_p1f[j] > 0.5, c.battery_model[j] > 0.5, c.electric_drive[j] > 0.5,
         c.brake_only[j] > 0.5, c.start_stop[j] > 0.5, c.friction_brakes[j] > 0.5, c.clutch_open_braking[j] > 0.5,
+        int(c.split_law[j] + 0.5),
     )  # fmt: skip
 
 
@@ -78,13 +79,41 @@ def _finish(p, c, j, veh, x, ref, jr, energy, final):
 
 
 @jit
-def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_step, snap):
-    """Drive configuration ``j`` over its reference: each step the driver's demand, the
-    gear, what the rear machine can give, the mode, the torque split, the car's response,
-    then the bookkeeping of every energy and the machine and battery states."""
+def step(p, c, j, veh, x, q, energy, dt, v_ref0, v_ref1, grade, u_tm, u_el, record_limits):
+    """One step of configuration ``j`` from state ``x``: the driver's demand, the gear, what
+    the rear machine can give, the mode, the torque split (``u_tm``, ``u_el``: the
+    prescribed split law's P4 torque and electric flag), the car's response, then the
+    bookkeeping of every energy and the machine and battery states. ``x`` ends at the end of
+    the step; ``q`` holds the step's quantities. (``vehicle.optimal`` evaluates its stages
+    with this same step.)"""
+    q[_Q.v_ref0] = v_ref0
+    q[_Q.v_ref1] = v_ref1
+    q[_Q.alpha] = slope(grade)
+    q[_Q.u_tm] = u_tm
+    q[_Q.u_el] = u_el
+    select_gear(p, veh, x, q, dt)
+    demand(c, j, veh, x, q, dt)
+    p4_capability(p, c, j, veh, x, q, record_limits, energy, dt)
+    choose_mode(p, c, j, veh, x, q, dt)
+    synchronise_engine(p, veh, x, q, energy, j)
+    split_torque(p, veh, x, q)
+    advance(p, veh, x, q, dt)
+    book_motion(c, j, veh, x, q, energy, dt)
+    book_front(p, veh, x, q, energy, j, dt)
+    book_p4(p, veh, x, q, energy, j, dt)
+    motor_thermal(p, veh, x, q, dt)
+    battery_step(p, c, j, veh, x, q, energy, dt)
+    book_tyres(c, j, veh, x, q, energy, dt)
+
+
+@jit
+def _run_one(j, ref, grade, split, dt, p, c, energy, trace, final, sample_every, snap_step, snap):
+    """Drive configuration ``j`` over its reference, a :func:`step` at a time (``split``:
+    the prescribed law's (P4 torque, electric flag) per step, (1 or n_config, 2, n_steps + 1))."""
     record_trace = trace.shape[1] > 0
     jr = j * (ref.shape[0] > 1)  # one shared reference row, or one per configuration
     jg = j * (grade.shape[0] > 1)
+    js = j * (split.shape[0] > 1)
     veh = vehicle_constants(p, c, j)
     x = initial_state(p, c, j, veh, ref[jr, 0])
     q = np.zeros(len(STEP_FIELDS))
@@ -92,22 +121,8 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
     for k in range(ref.shape[1] - 1):
         if k == snap_step:
             _snapshot(p, x, energy, snap, j)
-        q[_Q.v_ref0] = ref[jr, k]
-        q[_Q.v_ref1] = ref[jr, k + 1]
-        q[_Q.alpha] = slope(grade[jg, k])
-        select_gear(p, veh, x, q, dt)
-        demand(c, j, veh, x, q, dt)
-        p4_capability(p, c, j, veh, x, q, record_trace, energy, dt)
-        choose_mode(p, c, j, veh, x, q, dt)
-        synchronise_engine(p, veh, x, q, energy, j)
-        split_torque(p, veh, x, q)
-        advance(p, veh, x, q, dt)
-        book_motion(c, j, veh, x, q, energy, dt)
-        book_front(p, veh, x, q, energy, j, dt)
-        book_p4(p, veh, x, q, energy, j, dt)
-        motor_thermal(p, veh, x, q, dt)
-        battery_step(p, c, j, veh, x, q, energy, dt)
-        book_tyres(c, j, veh, x, q, energy, dt)
+        step(p, c, j, veh, x, q, energy, dt, ref[jr, k], ref[jr, k + 1], grade[jg, k], split[js, 0, k], split[js, 1, k],
+             record_trace)  # fmt: skip
         if record_trace and k % sample_every == 0:
             record(veh, x, q, trace, j, k_rec, k * dt)
             k_rec += 1
@@ -117,9 +132,9 @@ def _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_s
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _run_batch(ref, grade, dt, p, c, energy, trace, final, sample_every, snap_step, snap):
+def _run_batch(ref, grade, split, dt, p, c, energy, trace, final, sample_every, snap_step, snap):
     for j in nb.prange(energy.shape[0]):
-        _run_one(j, ref, grade, dt, p, c, energy, trace, final, sample_every, snap_step, snap)
+        _run_one(j, ref, grade, split, dt, p, c, energy, trace, final, sample_every, snap_step, snap)
 
 
 class BatchResult(NamedTuple):
@@ -135,13 +150,16 @@ class BatchResult(NamedTuple):
 
 
 def simulate(plant: Plant, configs: Configs, reference, grade=None, dt: float = 0.1, record: bool = False, sample_every: int = 1,
-             snapshot_step: int = -1) -> BatchResult:  # fmt: skip
+             snapshot_step: int = -1, split=None) -> BatchResult:  # fmt: skip
     """Run every configuration on its reference speed trace.
 
     ``reference`` [m/s] is sampled at ``dt`` and is either 1-D (one cycle for the whole
     batch) or (n_config, n_steps + 1); ``grade`` (tan of the slope) likewise or None.
     ``snapshot_step`` >= 0 also returns the energies accumulated before that step (seed 4.4.2:
-    the last of three chained cycles is the end minus the snapshot after two).
+    the last of three chained cycles is the end minus the snapshot after two). ``split``: the
+    P4 torque [N m] and the electric flag (1: pure electric) per step for configurations whose
+    strategy prescribes the split (``Configs.split_law`` 2), (2, n_steps + 1) for the batch or
+    (n_config, 2, n_steps + 1); None: zeros (the rules ignore it).
     """
     n = len(configs.mass)
     ref = np.atleast_2d(np.asarray(reference, dtype=float))  # (1, n_steps + 1): shared by the batch
@@ -150,14 +168,18 @@ def simulate(plant: Plant, configs: Configs, reference, grade=None, dt: float = 
     gr = np.zeros((1, ref.shape[1])) if grade is None else np.atleast_2d(np.asarray(grade, dtype=float))
     if gr.shape[1] != ref.shape[1] or gr.shape[0] not in (1, n):
         raise ValueError(f"grade: shape {gr.shape} does not match the reference {ref.shape}")
+    sp = np.zeros((1, 2, ref.shape[1])) if split is None else np.asarray(split, dtype=float)
+    sp = sp[None] if sp.ndim == 2 else sp
+    if sp.shape[1:] != (2, ref.shape[1]) or sp.shape[0] not in (1, n) or not np.all(np.isfinite(sp)):
+        raise ValueError(f"split: shape {sp.shape} (finite values), expected (2, {ref.shape[1]}) or ({n}, 2, {ref.shape[1]})")
     cfg = Configs(*(np.ascontiguousarray(np.broadcast_to(np.asarray(x, float), (n,))) for x in configs))
     energy = np.zeros((n, len(ENERGY_TERMS)))
     n_samples = (ref.shape[1] - 2) // sample_every + 1 if record else 0
     trace = np.full((n, n_samples, len(TRACE_FIELDS)), np.nan)
     final = np.zeros((n, len(FINAL_FIELDS)))
     snap = np.zeros_like(energy)
-    _run_batch(np.ascontiguousarray(ref), np.ascontiguousarray(gr), float(dt), plant, cfg, energy, trace, final, int(sample_every),
-               int(snapshot_step), snap)  # fmt: skip
+    _run_batch(np.ascontiguousarray(ref), np.ascontiguousarray(gr), np.ascontiguousarray(sp), float(dt), plant, cfg, energy, trace,
+               final, int(sample_every), int(snapshot_step), snap)  # fmt: skip
     return BatchResult(
         energy={name: energy[:, i] for i, name in enumerate(ENERGY_TERMS)},
         final={name: final[:, i] for i, name in enumerate(FINAL_FIELDS)},

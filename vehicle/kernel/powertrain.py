@@ -127,6 +127,26 @@ def _braking(p, veh, q, ratio, w_in, F_need, drag, avail):
 
 
 @jit
+def _shared_traction(p, veh, q, ratio, w_in, F_need, drag, avail):
+    """Traction shared by the engine and the P4 (a split law, ``Configs.split_law``): the P4
+    gives the law's torque ``q[u_tm]`` within its limits, never more than the whole demand,
+    and charges no more than the engine's full load leaves; the engine the rest."""
+    R = veh.R
+    t_m = min(max(q[_Q.u_tm], q[_Q.tmin_p4]), q[_Q.tmax_p4])
+    F_rear = rear_force(veh.i_r, R, veh.eta_r, t_m)
+    if F_rear > max(F_need, 0.0):  # no assist beyond the demand (it would drive the engine)
+        t_m = rear_torque_for(veh.i_r, R, veh.eta_r, max(F_need, 0.0))
+        F_rear = rear_force(veh.i_r, R, veh.eta_r, t_m)
+    t_e, _ = _traction(p, veh, q, ratio, w_in, F_need - F_rear, drag, avail)
+    if t_m < 0.0:  # charging: the engine at full load cannot give more, so the P4 takes less
+        short = F_need - F_rear - front_force(p, ratio, R, w_in, t_e)
+        if short > 1e-9:
+            t_m = min(rear_torque_for(veh.i_r, R, veh.eta_r, F_need - front_force(p, ratio, R, w_in, t_e)), 0.0)
+            F_rear = rear_force(veh.i_r, R, veh.eta_r, t_m)
+    return t_m, t_e, F_need - F_rear
+
+
+@jit
 def split_torque(p, veh, x, q):
     """Every actuator's torque for the step (into ``q``), and the drive force the engine
     was asked for (state, for the next shift decision)."""
@@ -143,13 +163,16 @@ def split_torque(p, veh, x, q):
     t_m = 0.0
     t_clutch = 0.0
     F_brake = 0.0
+    F_engine = F_need
     if electric:
         t_m = min(max(rear_torque_for(veh.i_r, veh.R, veh.eta_r, F_need), q[_Q.tmin_p4]), q[_Q.tmax_p4])
+    elif not braking and veh.split_law > 0 and q[_Q.clutch] == LOCKED and avail > 0.0:
+        t_m, t_e, F_engine = _shared_traction(p, veh, q, ratio, w_in, F_need, drag, avail)
     elif not braking:
         t_e, t_clutch = _traction(p, veh, q, ratio, w_in, F_need, drag, avail)
     else:
         t_e, t_crank, t_p1f, t_m, F_brake = _braking(p, veh, q, ratio, w_in, F_need, drag, avail)
-    x[_X.F_trac_prev] = F_need if (not braking and not electric and q[_Q.clutch] != OPEN) else 0.0
+    x[_X.F_trac_prev] = F_engine if (not braking and not electric and q[_Q.clutch] != OPEN) else 0.0
     q[_Q.t_e] = t_e
     q[_Q.t_crank] = t_crank
     q[_Q.t_p1f] = t_p1f

@@ -80,20 +80,21 @@ def dp_low(car, wltc_low):
 def test_no_strategy_beats_the_dp_at_its_own_final_soc(car, wltc_low, dp_low):
     """The DP (charge-sustaining: final SoC >= SoC0 - 0.5 %) against ECMS tuned to the same
     condition and against the Simple Hybrid's decisions: each of them, if it ends at or above
-    the DP's floor, must burn at least the DP's fuel (less the grid's interpolation error,
-    argued: at most 0.5 % by the convergence check below)."""
+    the DP's floor, must burn at least the DP's fuel (its optimum's run), less the grid's
+    error: 0.5 %, the convergence the command checks on the standard cycles."""
     spec, plant = car
     dp, _ = dp_low
+    assert dp.soc[-1] >= spec.battery.soc_initial - SOC_TOLERANCE
     s0, _ = tune_ecms(plant, spec, wltc_low, None, DT)
     ecms = simulate(plant, build_configs(spec, 1, strategy="ecms", ecms_s=s0), wltc_low, dt=DT)
     floor = spec.battery.soc_initial - SOC_TOLERANCE
     assert ecms.final["soc"][0] >= floor - 1e-3
-    assert dp.cost <= ecms.energy["fuel_mass"][0] * 1.005
+    assert dp.fuel <= ecms.energy["fuel_mass"][0] * 1.005
     sh = simulate(plant, build_configs(spec, 1, strategy="simple_hybrid"), wltc_low, dt=DT)
     if sh.final["soc"][0] >= floor:
-        assert dp.cost <= sh.energy["fuel_mass"][0] * 1.005
+        assert dp.fuel <= sh.energy["fuel_mass"][0] * 1.005
     conv = simulate(plant, build_configs(spec, 1, strategy="conventional"), wltc_low, dt=DT)
-    assert dp.cost < conv.energy["fuel_mass"][0]
+    assert dp.fuel < conv.energy["fuel_mass"][0]
 
 
 def test_the_replayed_dp_trajectory_burns_what_the_dp_said(car):

@@ -1,8 +1,11 @@
 """Benchmark: dynamic programming of the energy management (issue 18).
 
-Ours: the DP on the WLTC class 3b at a 1 s step, SoC grid 20-90 % at 0.1 % (701 points) and
-at 0.2 %, 3 engine states, 18 controls, every stage a step of the forward kernel; and the
-ECMS tuning (three rounds of 12 equivalence factors in one batch each).
+Ours: the DP on the WLTC class 3b at a 1 s step, SoC grid 20-90 % at 0.1 % (701 points, the
+command's default) and at 0.05 % (the grid-convergence check: the fuel must change by less
+than 0.5 %), 3 engine states, 18 controls, every stage a step of the forward kernel; and the
+ECMS tuning (three rounds of 12 equivalence factors in one batch each). Issue 18's target: the
+DP at the converged grid under 60 s on 2 cores; the script exits 1 if it is missed or the grid
+has not converged.
 
 Baseline in the same process: one forward run of the Simple Hybrid on the same trace (what
 the DP evaluates about 3.8e7 times), so the ratio says how many forward runs a DP costs.
@@ -41,17 +44,24 @@ def main():
         simulate(plant, sh, v, dt=1.0)
     base = (time.perf_counter() - t0) / 20
     print(f"baseline: one forward run of the Simple Hybrid on the WLTC at 1 s: {base * 1e3:.2f} ms")
-    for step in (0.002, 0.001):
-        grid = np.arange(SOC_RANGE[0], SOC_RANGE[1] + step / 2, step)
+    fuel, took = {}, {}
+    for step in (0.001, 0.0005):
+        grid = np.linspace(SOC_RANGE[0], SOC_RANGE[1], int(round((SOC_RANGE[1] - SOC_RANGE[0]) / step)) + 1)
         t0 = time.perf_counter()
         dp = solve(plant, pres, v, None, 1.0, grid, tolerance=SOC_TOLERANCE, states=states)
-        t = time.perf_counter() - t0
-        print(f"DP, SoC step {step:g} ({grid.size} points): {t:.1f} s ({t / base:.0f} forward runs), fuel {dp.cost * 1e3:.1f} g")
+        took[step] = t = time.perf_counter() - t0
+        fuel[step] = dp.fuel
+        print(f"DP, SoC step {step:g} ({grid.size} points): {t:.1f} s ({t / base:.0f} forward runs), fuel {dp.fuel * 1e3:.2f} g")
+    rel = fuel[0.001] / fuel[0.0005] - 1
+    ok = abs(rel) < 0.005 and took[0.001] < 60.0
+    print(f"grid convergence at 0.1 %: {100 * rel:+.3f} % (limit 0.5 %); DP at 0.1 %: {took[0.001]:.1f} s (target 60 s): "
+          + ("met" if ok else "MISSED"))
     t0 = time.perf_counter()
     s0, err = tune_ecms(plant, spec, v, None, 1.0)
     t = time.perf_counter() - t0
     print(f"ECMS tuning (36 runs in 3 batches): {t:.2f} s ({t / base:.0f} forward runs), s0 = {s0:.3f}, SoC error {err:+.4f}")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

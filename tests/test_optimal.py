@@ -12,7 +12,7 @@ from p4base.cycles import DriveCycle, load_cycle
 from vehicle.kernel.layout import _X
 from vehicle.model import simulate
 from vehicle.optimal.dp import reference_states, solve
-from vehicle.optimal.study import SOC_TOLERANCE, tune_ecms
+from vehicle.optimal.study import SOC_RANGE, SOC_TOLERANCE, _compare, tune_ecms
 from vehicle.run import resample
 from vehicle.spec import build_configs, build_plant
 
@@ -81,7 +81,7 @@ def test_no_strategy_beats_the_dp_at_its_own_final_soc(car, wltc_low, dp_low):
     """The DP (charge-sustaining: final SoC >= SoC0 - 0.5 %) against ECMS tuned to the same
     condition and against the Simple Hybrid's decisions: each of them, if it ends at or above
     the DP's floor, must burn at least the DP's fuel (its optimum's run), less the grid's
-    error: 0.5 %, the convergence the command checks on the standard cycles."""
+    error: 0.5 %, the convergence tested on the NEDC below."""
     spec, plant = car
     dp, _ = dp_low
     assert dp.soc[-1] >= spec.battery.soc_initial - SOC_TOLERANCE
@@ -97,20 +97,32 @@ def test_no_strategy_beats_the_dp_at_its_own_final_soc(car, wltc_low, dp_low):
     assert dp.fuel < conv.energy["fuel_mass"][0]
 
 
-def test_the_replayed_dp_trajectory_burns_what_the_dp_said(car):
-    """Issue 18's check on a standard cycle: the NEDC at the command's default grid (0.1 %
-    SoC): the optimum's controls replayed open loop through the forward model burn the DP's
-    own cost (its cost-to-go at SoC0) within 0.5 %, and end within the charge-sustaining band.
-    (On the WLTC's low phase alone the cost-to-go is 1.5 % above the run: a short cycle's
-    value carries the grid's interpolation error, of the order of a gram, in relative terms.)"""
+STANDARD = ("nedc", "wltc_class3b", "ftp75", "artemis")
+
+
+@pytest.mark.parametrize("cycle", STANDARD)
+def test_the_dp_is_the_least_fuel_on_the_standard_cycles(car, cycle):
+    """Issue 18's "Done when", on the command's own path (``study._compare``, 1 s step, the
+    default 0.1 % SoC grid):
+
+    - the DP's SoC-corrected fuel is at or below the conventional car's, the Simple Hybrid's
+      and ECMS's (a DP that a rule beats is wrong), on each standard cycle, with no margin;
+    - its optimum replayed open loop through the forward model burns the DP's own cost (the
+      cost-to-go at SoC0) within 0.5 %, and ends within the charge-sustaining band;
+    - on the NEDC, halving the grid step (0.05 %) changes the DP's fuel by less than 0.5 %.
+      The NEDC is the cycle that converges slowest (its long low-power electric stretches move
+      the SoC by less than a grid step a second: from 0.2 % to 0.1 % it moved 0.50 %, the
+      others 0.16-0.35 %), so it is the one checked here; `p4-vehicle optimal` reports all four."""
     spec, plant = car
-    v = resample(load_cycle("nedc"), DT, 1)[1]
-    states = reference_states(plant, build_configs(spec, 1, strategy="simple_hybrid"), v, None, DT)
-    pres = build_configs(spec, 1, strategy="prescribed")
-    dp = solve(plant, pres, v, None, DT, np.linspace(0.2, 0.9, 701), states=states, tolerance=SOC_TOLERANCE)
-    rep = simulate(plant, pres, v, dt=DT, split=dp.split)
-    assert rep.energy["fuel_mass"][0] == pytest.approx(dp.cost, rel=0.005)
-    assert rep.final["soc"][0] >= spec.battery.soc_initial - SOC_TOLERANCE
+    n_soc = int(round((SOC_RANGE[1] - SOC_RANGE[0]) / 0.001)) + 1
+    _, res, _, own, conv = _compare(plant, spec, cycle, DT, n_soc, 0.001, cycle == "nedc")
+    best = res["dp"]["fuel_soc_corrected_l_100km"]
+    for s in ("conventional", "simple_hybrid", "ecms"):
+        assert best <= res[s]["fuel_soc_corrected_l_100km"], s
+    assert abs(own["rel"]) < 0.005
+    assert res["dp"]["soc_final"] >= spec.battery.soc_initial - SOC_TOLERANCE
+    if cycle == "nedc":
+        assert abs(conv["rel"]) < 0.005, conv
 
 
 def test_the_reference_states_are_the_forward_run(car, wltc_low):

@@ -89,7 +89,7 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--dt", type=float, default=1.0, help="time step of every strategy and of the DP [s]")
     o.add_argument("--soc-step", type=float, default=0.001, help="the DP's SoC grid step (0-1)")
     o.add_argument("--strings", type=int, nargs="+", default=[], help="a capacity sweep: parallel 4.4 Ah strings (5: the seed's 22 Ah)")
-    o.add_argument("--no-convergence", action="store_true", help="skip the DP at twice the grid step (the convergence check)")
+    o.add_argument("--no-convergence", action="store_true", help="skip the DP at half the grid step (the grid-convergence check; it doubles the DP's time)")
     o.add_argument("--free-final-soc", action="store_true",
                    help="the DP may end at any SoC (default: charge-sustaining, within 0.5 %% of the start)")  # fmt: skip
     r = sub.add_parser("run", formatter_class=_FORMAT, help="drive cycles: the spec's strategy against the conventional car",

@@ -93,9 +93,10 @@ def reference_states(plant, configs, reference, grade, dt):
 
 
 @nb.njit(cache=True, nogil=True)
-def _stage(p, c, veh, xk, sat_ref, soc, e, m_on, u_tm, u_el, ref0, ref1, grade, dt, x, q, energy):
-    """One stage from (SoC, engine state e) under a control: (fuel [kg], SoC at the end,
-    engine state at the end, feasible)."""
+def _compose(p, xk, soc, e, m_on, dt, x):
+    """The DP's state (SoC, engine state e) on the reference run's other states ``xk``, into ``x``:
+    the bus voltage scaled to the SoC's open-circuit voltage, the engine on for e steps (e = m_on:
+    long enough to stop) or off."""
     for n in range(x.shape[0]):
         x[n] = xk[n]
     x[_X.soc] = soc
@@ -107,13 +108,6 @@ def _stage(p, c, veh, xk, sat_ref, soc, e, m_on, u_tm, u_el, ref0, ref1, grade, 
         x[_X.w_e_prev] = max(xk[_X.w_e_prev], p.e_idle_speed)
     else:
         x[_X.w_e_prev] = 0.0
-    for n in range(energy.shape[1]):
-        energy[0, n] = 0.0
-    step(p, c, 0, veh, x, q, energy, dt, ref0, ref1, grade, u_tm, u_el, False)
-    on = x[_X.engine_on] > 0.5
-    e1 = 0 if not on else min(int(round(x[_X.engine_on_time] / dt)), m_on)
-    ok = not (q[_Q.sat] > 0.5 and sat_ref < 0.5)
-    return energy[0, _E.fuel_mass], x[_X.soc], e1, ok
 
 
 @nb.njit(cache=True, nogil=True)
@@ -133,28 +127,39 @@ def _interp_value(value_row, soc_lo, d_soc, n_soc, soc):
 
 
 @nb.njit(cache=True, nogil=True)
-def _best(p, c, veh, xk, sat_ref, soc, e, m_on, torques, ref0, ref1, grade, dt, v_next, soc_lo, d_soc, x, q, energy):
-    """The cheapest control of a stage: (cost, control index, fuel, SoC at the end, engine
-    state at the end); control 0 is pure electric, 1 ... the engine with ``torques``."""
+def _choose(p, c, veh, x0, sat_ref, m_on, torques, ref0, ref1, grade, dt, v_next, soc_lo, d_soc, x, q, energy):
+    """Every control tried from the full state ``x0`` (each on a copy, ``x``, by the kernel's
+    step), the cheapest by fuel + cost-to-go ``v_next``: (cost, control index, fuel [kg], SoC at
+    the end, engine state at the end); control 0 is pure electric, 1 ... the engine with
+    ``torques``; index -1 and cost inf if none is feasible (the car falls behind where the
+    reference run followed). One loop for the backward pass, the DP's forward pass and the
+    closed-loop policy."""
     n_u = torques.shape[0] + 1
-    best, best_u, best_f, best_s, best_e = math.inf, 0, 0.0, soc, e
+    best, best_u, best_f, best_s, best_e = math.inf, -1, 0.0, x0[_X.soc], 0
     n_soc = v_next.shape[1]
     last = math.nan
     for u in range(n_u):
         u_el = 1.0 if u == 0 else 0.0
         u_tm = 0.0 if u == 0 else torques[u - 1]
-        if u > 1:
+        if u > 1:  # q holds the last tried stage's limits (they do not depend on the control)
             clipped = min(max(u_tm, q[_Q.tmin_p4]), q[_Q.tmax_p4])
             if clipped == last:
                 continue  # the step's limits make it the torque just tried: the same stage
             last = clipped
-        fuel, s1, e1, ok = _stage(p, c, veh, xk, sat_ref, soc, e, m_on, u_tm, u_el, ref0, ref1, grade, dt, x, q, energy)
+        for m in range(x.shape[0]):
+            x[m] = x0[m]
+        for m in range(energy.shape[1]):
+            energy[0, m] = 0.0
+        step(p, c, 0, veh, x, q, energy, dt, ref0, ref1, grade, u_tm, u_el, False)
         if u == 1:
             last = min(max(u_tm, q[_Q.tmin_p4]), q[_Q.tmax_p4])
-        if ok:
-            cost = fuel + _interp_value(v_next[e1], soc_lo, d_soc, n_soc, s1)
+        if not (q[_Q.sat] > 0.5 and sat_ref < 0.5):
+            on = x[_X.engine_on] > 0.5
+            e1 = 0 if not on else min(int(round(x[_X.engine_on_time] / dt)), m_on)
+            fuel = energy[0, _E.fuel_mass]
+            cost = fuel + _interp_value(v_next[e1], soc_lo, d_soc, n_soc, x[_X.soc])
             if cost < best:
-                best, best_u, best_f, best_s, best_e = cost, u, fuel, s1, e1
+                best, best_u, best_f, best_s, best_e = cost, u, fuel, x[_X.soc], e1
         if u == 0 and (q[_Q.braking] > 0.5 or (ref0 <= 0.0 and ref1 <= 0.0)):
             break  # braking or standing: the strategy's own step, the same for every control
         if u >= 1 and q[_Q.clutch] != LOCKED:
@@ -175,11 +180,13 @@ def _backward(p, c, xs, sat, ref, grade, dt, soc_grid, m_on, torques, terminal):
         for i in nb.prange(n_soc * n_e):
             e, si = i // n_soc, i % n_soc
             veh = vehicle_constants(p, c, 0)
+            x0 = np.zeros(len(STATE_FIELDS))
             x = np.zeros(len(STATE_FIELDS))
             q = np.zeros(len(STEP_FIELDS))
             energy = np.zeros((1, len(ENERGY_TERMS)))
-            best = _best(p, c, veh, xs[k], sat[k], soc_grid[si], e, m_on, torques, ref[k], ref[k + 1], grade[k], dt, value[k + 1],
-                         soc_lo, d_soc, x, q, energy)  # fmt: skip
+            _compose(p, xs[k], soc_grid[si], e, m_on, dt, x0)
+            best = _choose(p, c, veh, x0, sat[k], m_on, torques, ref[k], ref[k + 1], grade[k], dt, value[k + 1], soc_lo, d_soc,
+                           x, q, energy)  # fmt: skip
             value[k, e, si] = best[0]
     return value
 
@@ -189,6 +196,7 @@ def _forward(p, c, xs, sat, ref, grade, dt, soc_grid, m_on, torques, value, soc0
     n = ref.shape[0] - 1
     soc_lo, d_soc = soc_grid[0], soc_grid[1] - soc_grid[0]
     veh = vehicle_constants(p, c, 0)
+    x0 = np.zeros(len(STATE_FIELDS))
     x = np.zeros(len(STATE_FIELDS))
     q = np.zeros(len(STEP_FIELDS))
     energy = np.zeros((1, len(ENERGY_TERMS)))
@@ -199,9 +207,10 @@ def _forward(p, c, xs, sat, ref, grade, dt, soc_grid, m_on, torques, value, soc0
     for k in range(n):
         socs[k] = soc
         engine[k] = e
-        best = _best(p, c, veh, xs[k], sat[k], soc, e, m_on, torques, ref[k], ref[k + 1], grade[k], dt, value[k + 1], soc_lo, d_soc,
-                     x, q, energy)  # fmt: skip
-        u = best[1]
+        _compose(p, xs[k], soc, e, m_on, dt, x0)
+        best = _choose(p, c, veh, x0, sat[k], m_on, torques, ref[k], ref[k + 1], grade[k], dt, value[k + 1], soc_lo, d_soc,
+                       x, q, energy)  # fmt: skip
+        u = max(best[1], 0)  # none feasible: electric, as the DP's model would have it
         split[1, k] = 1.0 if u == 0 else 0.0
         split[0, k] = 0.0 if u == 0 else torques[u - 1]
         fuel += best[2]
@@ -218,7 +227,6 @@ def _closed_loop(p, c, sat, ref, grade, dt, soc_grid, m_on, torques, value):
     cost-to-go applied. Returns the controls (for ``simulate``), the SoC and the fuel."""
     n = ref.shape[0] - 1
     soc_lo, d_soc = soc_grid[0], soc_grid[1] - soc_grid[0]
-    n_soc = soc_grid.shape[0]
     veh = vehicle_constants(p, c, 0)
     x = initial_state(p, c, 0, veh, ref[0])
     q = np.zeros(len(STEP_FIELDS))
@@ -228,39 +236,13 @@ def _closed_loop(p, c, sat, ref, grade, dt, soc_grid, m_on, torques, value):
     et = np.zeros((1, len(ENERGY_TERMS)))
     split = np.zeros((2, n + 1))
     socs = np.zeros(n + 1)
-    n_u = torques.shape[0] + 1
+    zero = 1 + int(np.argmin(np.abs(torques)))
     for k in range(n):
         socs[k] = x[_X.soc]
-        best, best_u = math.inf, 1 + int(np.argmin(np.abs(torques)))
-        last = math.nan
-        for u in range(n_u):
-            u_el = 1.0 if u == 0 else 0.0
-            u_tm = 0.0 if u == 0 else torques[u - 1]
-            if u > 1:
-                clipped = min(max(u_tm, qt[_Q.tmin_p4]), qt[_Q.tmax_p4])
-                if clipped == last:
-                    continue
-                last = clipped
-            for m in range(x.shape[0]):
-                xt[m] = x[m]
-            for m in range(et.shape[1]):
-                et[0, m] = 0.0
-            step(p, c, 0, veh, xt, qt, et, dt, ref[k], ref[k + 1], grade[k], u_tm, u_el, False)
-            if u == 1:
-                last = min(max(u_tm, qt[_Q.tmin_p4]), qt[_Q.tmax_p4])
-            if qt[_Q.sat] > 0.5 and sat[k] < 0.5:
-                if u >= 1 and qt[_Q.clutch] != LOCKED:
-                    break
-                continue
-            on = xt[_X.engine_on] > 0.5
-            e1 = 0 if not on else min(int(round(xt[_X.engine_on_time] / dt)), m_on)
-            cost = et[0, _E.fuel_mass] + _interp_value(value[k + 1, e1], soc_lo, d_soc, n_soc, xt[_X.soc])
-            if cost < best:
-                best, best_u = cost, u
-            if u == 0 and (qt[_Q.braking] > 0.5 or (ref[k] <= 0.0 and ref[k + 1] <= 0.0)):
-                break
-            if u >= 1 and qt[_Q.clutch] != LOCKED:
-                break
+        best_u = _choose(p, c, veh, x, sat[k], m_on, torques, ref[k], ref[k + 1], grade[k], dt, value[k + 1], soc_lo, d_soc,
+                         xt, qt, et)[1]  # fmt: skip
+        if best_u < 0:
+            best_u = zero  # none feasible: the engine with no P4 torque (the car falls behind as it must)
         split[1, k] = 1.0 if best_u == 0 else 0.0
         split[0, k] = 0.0 if best_u == 0 else torques[best_u - 1]
         step(p, c, 0, veh, x, q, energy, dt, ref[k], ref[k + 1], grade[k], split[0, k], split[1, k], False)

@@ -56,7 +56,7 @@ def _markdown(study: OptimalStudy) -> str:
                 f"({100 * own['rel']:+.2f} %)")  # fmt: skip
         if c in study.convergence:
             cv = study.convergence[c]
-            line += (f"; halving the SoC grid step moves the DP's fuel by {100 * cv['rel']:+.2f} % (its value, with the "
+            line += (f"; halving the SoC grid step (to {100 * study.soc_step / 2:g} %) changes the DP's fuel by {100 * cv['rel']:+.2f} % (its value, with the "
                      f"grid's interpolation error, by {100 * cv['value_rel']:+.2f} %)")
         L.append(line)
     L += findings

@@ -108,12 +108,13 @@ def _compare(plant, spec, name, dt, n_soc, soc_step, convergence, progress=None,
     tr["dp"] = {f: rep.trace[f][0] for f in fields}
     own = {"cost_kg": dp.cost, "replay_kg": float(rep.energy["fuel_mass"][0]), "rel": float(rep.energy["fuel_mass"][0] / dp.cost - 1)}
     conv = {}
-    if convergence:
-        coarse = solve(plant, pres, v, grade, dt, grid[::2], tolerance=SOC_TOLERANCE, states=states, charge_sustaining=charge_sustaining)
+    if convergence:  # the grid's own step against half of it (the finer grid holds every point of the coarser)
+        fine = solve(plant, pres, v, grade, dt, np.linspace(grid[0], grid[-1], 2 * n_soc - 1), tolerance=SOC_TOLERANCE,
+                     states=states, charge_sustaining=charge_sustaining)  # fmt: skip
         # the DP's fuel is its optimum's run (the closed-loop policy on the forward model); its
         # value (the cost-to-go at SoC0) carries the grid's interpolation error on top
-        conv = {"fuel_kg": {f"{2 * soc_step:g}": coarse.fuel, f"{soc_step:g}": dp.fuel}, "rel": float(coarse.fuel / dp.fuel - 1),
-                "value_kg": {f"{2 * soc_step:g}": coarse.cost, f"{soc_step:g}": dp.cost}, "value_rel": float(coarse.cost / dp.cost - 1)}
+        conv = {"fuel_kg": {f"{soc_step:g}": dp.fuel, f"{soc_step / 2:g}": fine.fuel}, "rel": float(dp.fuel / fine.fuel - 1),
+                "value_kg": {f"{soc_step:g}": dp.cost, f"{soc_step / 2:g}": fine.cost}, "value_rel": float(dp.cost / fine.cost - 1)}  # fmt: skip
     for s in res.values():
         s["distance_reference_m"] = distance_ref
     return cyc.name, res, tr, own, conv

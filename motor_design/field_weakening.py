@@ -1,4 +1,4 @@
-"""Field weakening on the circle diagram, solved with CasADi (seed 3.5.1-3.5.2).
+"""Field weakening on the circle diagram (seed 3.5.1-3.5.2).
 
 The steady-state dq model in the amplitude-invariant frame (seed eqs 3.62-3.71 converted,
 seed-guide erratum 7), electrical speed w = p w_m:
@@ -12,28 +12,53 @@ Iron loss (seed eq 3.92) is a drag torque T_fe = P_fe / w_m that the electromagn
 must also supply: T_shaft = T_em - T_fe. The tooth and yoke flux densities follow the
 air-gap flux linkage, B = B_0 |psi_gap| / psi_m with psi_gap = (psi_m + k_m L_d i_d,
 k_m L_q i_q), k_m the air-gap share of the inductance (B_0: no-load flux densities of the
-design).
+design). Every optimum below is an optimum of the shaft torque, drag included.
 
-Every operating point is solved by one CasADi function: the optimality and limit
-conditions of each control mode are written symbolically, solved by a fixed number of
-Newton steps (CasADi derives the Jacobians) from the exact R_s = 0 solution, and the mode
-is chosen with ``if_else``. The function is mapped over all points (``Function.map``), so a
-whole map is one call into CasADi's virtual machine. Modes (seed Figs 3.13-3.17):
+How it is solved (vectorised over all points). The model is written once, as plain arithmetic
+(``electromagnetic_torque``, ``dq_voltage``, ``_drag_of``) that numpy evaluates and CasADi
+traces: every derivative the solver uses (the torque and the voltage along the circle and the
+ellipse, the torque's gradient and Hessian) is CasADi's automatic differentiation of those
+functions, evaluated on numpy arrays (``motor_design.symbolic``); the roots are found by
+bracketing in numpy. At one speed the currents allowed are the disc |i| <= I intersected with
+the inside of the voltage ellipse: a convex set, so the shaft torques it gives form one
+interval, and a torque is feasible exactly when it lies between the motoring and the
+generating envelope of that current. The ends of the interval
+lie on the boundary of the set (T_em has no interior maximum, and T_em - T_fe one only where
+the drag changes with the current as fast as the torque, dT_fe/di_q = 3/2 p psi_m for an SPM;
+real iron is two orders below: 0.4 % of it for the 400 V example at 100 krpm), at one of
 
-    1  MTPA            the current limit alone binds (or, below it, minimum current)
-    2  current+voltage the intersection of the circle and the ellipse (the minimum-current
-                       point on the voltage limit, for a requested torque)
-    3  MTPV            maximum torque per voltage, inside the current circle
-    0  infeasible
+    1  MTPA            a stationary point of the torque on the current circle, inside the ellipse
+    2  current+voltage an intersection of the circle and the ellipse
+    3  MTPV            a stationary point of the torque on the ellipse, inside the circle
+    0  infeasible      no current within the limit meets the voltage limit
+
+The circle is parametrised by the current angle, the ellipse by the angle t of the voltage
+vector, i = Z^-1 (V (cos t, sin t) - v(0)), Z = dv/di = [[R, -w L_q], [w L_d, R]]. The
+stationary points are roots of the torque's derivative along the curve; they are bracketed
+by its sign changes on a fixed grid and polished by Newton steps kept inside the bracket
+(bisection when a step leaves it). The intersections are roots of |v|^2 - V^2 along the
+circle, bracketed between its extrema (between two consecutive extrema it is monotone, so
+each piece holds at most one root and two roots near a tangency, the last speeds a current
+reaches, are never lost between samples). The envelope is the best feasible candidate, so
+every value it reports is the torque of a point that meets both limits.
+
+For a requested shaft torque the minimum-current point is the minimum-current point of the
+torque curve (MTPA, mode 1) when it is inside the voltage limit, else the intersection of the
+torque curve with the ellipse of least current (mode 2): the roots of T(t) - T_req along
+the ellipse, bracketed between the extrema of T(t) (the MTPV points of that speed). The point
+is feasible when its current is within the limit; infeasible points are NaN.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
-from functools import lru_cache
+import functools
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
+
+from .symbolic import numpy_function
 
 __all__ = [
     "DQMachine",
@@ -45,10 +70,19 @@ __all__ = [
     "base_speed",
     "voltage_ellipse",
     "characteristic_current",
+    "electromagnetic_torque",
+    "dq_voltage",
+    "iron_drag_torque",
 ]
 
-NEWTON_STEPS = 8  # quadratic convergence from the R_s = 0 guess: 1e-14 in 4-6 steps
-TOL = 1e-9  # relative residual accepted as converged
+N_CIRCLE = 32  # samples of a derivative along the current circle (its roots: at most 4 without iron)
+N_ELLIPSE = 64  # along the voltage ellipse (once per speed)
+K_ROOTS = 8  # roots kept per curve (trigonometric polynomials of degree 2 have at most 4)
+XTOL = 1e-13  # rad, root polish
+MAX_ITER = 80  # polish steps (Newton, or bisection when Newton leaves the bracket)
+V_TOL = 1e-10  # relative |v|^2 accepted on the voltage limit
+I_TOL = 1e-10  # relative |i|^2 accepted on the current limit
+TWO_PI = 2 * np.pi
 
 
 @dataclass(frozen=True)
@@ -79,31 +113,20 @@ class DQMachine:
     k_e: float = 0.0
     k_a: float = 0.0
 
-    def params(self) -> np.ndarray:
-        """The parameter column passed to the CasADi kernels."""
-        return np.array([float(getattr(self, f.name)) for f in fields(self) if f.name in _PARAM_NAMES])
-
     @property
     def has_iron(self) -> bool:
         return self.mass_teeth + self.mass_yoke > 0 and (self.k_h + self.k_e + self.k_a) > 0
 
 
-_PARAM_NAMES = (
-    "pole_pairs", "R_s", "L_d", "L_q", "psi_m", "V_max", "mass_teeth", "mass_yoke", "B_teeth", "B_yoke",
-    "magnetizing_fraction", "k_h", "alpha", "k_e", "k_a",
-)  # fmt: skip
-
-
 def electromagnetic_torque(pole_pairs, psi_m, L_d, L_q, i_d, i_q):
     """T_em = 3/2 p (psi_m i_q + (L_d - L_q) i_d i_q) [N m] (seed eq 3.66 in the amplitude-invariant
-    frame). Plain arithmetic: numpy arrays and CasADi symbols alike (the one definition the
-    kernels and the brute-force guard share)."""
+    frame). Plain arithmetic on scalars or numpy arrays (the one definition the solver uses)."""
     return 1.5 * pole_pairs * (psi_m * i_q + (L_d - L_q) * i_d * i_q)
 
 
 def dq_voltage(R_s, L_d, L_q, psi_m, w_elec, i_d, i_q):
     """Steady-state (v_d, v_q) [V] of the dq model with the stator resistance (seed eq 3.67):
-    v_d = R i_d - w L_q i_q, v_q = R i_q + w (L_d i_d + psi_m). numpy or CasADi."""
+    v_d = R i_d - w L_q i_q, v_q = R i_q + w (L_d i_d + psi_m)."""
     return R_s * i_d - w_elec * L_q * i_q, R_s * i_q + w_elec * (L_d * i_d + psi_m)
 
 
@@ -113,226 +136,280 @@ def characteristic_current(m: DQMachine) -> float:
 
 
 def mtpa_current(m: DQMachine, current):
-    """MTPA point (i_d, i_q) of a current amplitude [A] (closed form, positive i_q)."""
+    """MTPA point (i_d, i_q) of the electromagnetic torque for a current amplitude [A] (closed
+    form, positive i_q; with iron the envelope maximises the shaft torque instead)."""
     current = np.asarray(current, dtype=float)
     d = m.L_q - m.L_d
     i_d = -2 * d * current**2 / (m.psi_m + np.sqrt(m.psi_m**2 + 8 * d**2 * current**2))
     return i_d, np.sqrt(np.maximum(current**2 - i_d**2, 0.0))
 
 
-def base_speed(m: DQMachine, current=None) -> float:
-    """Mechanical speed [rad/s] where the MTPA point of ``current`` (default ``i_max``)
-    reaches the voltage limit: |v(w)|^2 = V_max^2 is a quadratic in w (eq 3.71)."""
-    i_d, i_q = mtpa_current(m, m.i_max if current is None else current)
-    a = (m.L_q * i_q) ** 2 + (m.L_d * i_d + m.psi_m) ** 2
-    b = 2 * (-m.R_s * i_d * m.L_q * i_q + m.R_s * i_q * (m.L_d * i_d + m.psi_m))
-    c = m.R_s**2 * (i_d**2 + i_q**2) - m.V_max**2
-    if c >= 0:
-        return 0.0
-    return float((-b + np.sqrt(b * b - 4 * a * c)) / (2 * a) / m.pole_pairs)
-
-
 def voltage_ellipse(m: DQMachine, speed_mech: float, n: int = 361):
     """The voltage limit |v| = V_max in the current plane at ``speed_mech`` [rad/s] (eq
-    3.71 with R_s): i = Z^-1 (V (cos t, sin t) - (0, w psi_m)), Z = [[R, -w L_q], [w L_d, R]]."""
-    w = m.pole_pairs * speed_mech
+    3.71 with R_s): i = Z^-1 (V (cos t, sin t) - v(0)), Z = dv/di = [[R, -w L_q], [w L_d, R]]."""
     t = np.linspace(0, 2 * np.pi, n)
-    Z = np.array([[m.R_s, -w * m.L_q], [w * m.L_d, m.R_s]])
-    rhs = np.vstack([m.V_max * np.cos(t), m.V_max * np.sin(t) - w * m.psi_m])
-    i = np.linalg.solve(Z, rhs)
-    return i[0], i[1]
+    i_d, i_q, det = _run(_model(m).ellipse_point, t, m.pole_pairs * float(speed_mech))
+    if not det[0] > 0:
+        raise ValueError(f"voltage_ellipse: speed {speed_mech!r} rad/s: no ellipse at standstill without resistance")
+    return i_d, i_q
 
 
-# --------------------------------------------------------------------------- CasADi kernels
+# --------------------------------------------------------------------------- the shaft torque
 
 
-def _model(par):
-    (pp, R, Ld, Lq, psi, V, mt, my, Bt, By, km, kh, al, ke, ka) = (par[k] for k in range(len(_PARAM_NAMES)))
-
-    def voltage(i_d, i_q, w):
-        return dq_voltage(R, Ld, Lq, psi, w, i_d, i_q)
-
-    def torque(i_d, i_q):
-        return electromagnetic_torque(pp, psi, Ld, Lq, i_d, i_q)
-
-    def iron_torque(i_d, i_q, wm):
-        """P_fe / w_m [N m], Bertotti's three terms (eq 3.92) for teeth and yoke."""
-        flux = ca.sqrt((psi + km * Ld * i_d) ** 2 + (km * Lq * i_q) ** 2) / psi
-        f = pp * wm / (2 * np.pi)
-        per_rad = pp / (2 * np.pi)  # d f / d w_m
-
-        def per_kg(B0):
-            B = B0 * flux
-            return per_rad * (kh * B**al + ke * B**2 * f + ka * B**1.5 * ca.sqrt(f))
-
-        # no drag at standstill: the iron loss vanishes with the frequency
-        return (wm > 0) * (mt * per_kg(Bt) + my * per_kg(By))
-
-    return dict(pp=pp, R=R, Ld=Ld, Lq=Lq, psi=psi, V=V, voltage=voltage, torque=torque, iron_torque=iron_torque)
+def _iron_coefficients(m: DQMachine, speed):
+    """(c_h, c_e, c_a) [N m] with T_fe = c_h Q^(alpha/2) + c_e Q + c_a Q^(3/4), Q = |psi_gap / psi_m|^2:
+    Bertotti's three terms (eq 3.92) of teeth and yoke divided by w_m; zero at standstill."""
+    wm = np.asarray(speed, float)
+    per_rad = m.pole_pairs / (2 * np.pi)  # d f / d w_m
+    f = np.maximum(wm, 0.0) * per_rad
+    on = np.where(wm > 0, per_rad, 0.0)
+    mt, my = m.mass_teeth, m.mass_yoke
+    c_h = on * m.k_h * (mt * m.B_teeth**m.alpha + my * m.B_yoke**m.alpha)
+    c_e = on * m.k_e * f * (mt * m.B_teeth**2 + my * m.B_yoke**2)
+    c_a = on * m.k_a * np.sqrt(f) * (mt * m.B_teeth**1.5 + my * m.B_yoke**1.5)
+    return c_h, c_e, c_a
 
 
-def _newton(residual, x0, *args, steps=NEWTON_STEPS):
-    """Unrolled Newton steps on ``residual(x, *args)``; returns x and the final residual norm.
+def iron_drag_torque(m: DQMachine, i_d, i_q, speed):
+    """T_fe = P_fe / w_m [N m] at the currents (i_d, i_q) [A] and the mechanical speed [rad/s]."""
+    i_d, i_q, speed = np.broadcast_arrays(*(np.asarray(x, float) for x in (i_d, i_q, speed)))
+    if not m.has_iron:
+        return np.zeros(i_d.shape)
+    return _drag_of(m, _iron_coefficients(m, speed), i_d, i_q)
 
-    The residual may also use symbols of the enclosing kernel (the machine parameters);
-    they are collected and passed through, so the result is one symbolic expression.
+
+def _maximum(a, b):
+    symbolic = isinstance(a, ca.SX) or isinstance(b, ca.SX)
+    return ca.fmax(a, b) if symbolic else np.maximum(a, b)
+
+
+def _drag_of(m: DQMachine, co, i_d, i_q):
+    """T_fe = c_h Q^(alpha/2) + c_e Q + c_a Q^(3/4), Q = |psi_gap / psi_m|^2, psi_gap = (psi_m +
+    k_m L_d i_d, k_m L_q i_q) (``co`` from :func:`_iron_coefficients`). Plain arithmetic: the one
+    definition, evaluated on numpy arrays and traced by CasADi for its derivatives."""
+    c_h, c_e, c_a = co
+    km, psi = m.magnetizing_fraction, m.psi_m
+    Q = _maximum(((psi + km * m.L_d * i_d) ** 2 + (km * m.L_q * i_q) ** 2) / psi**2, 1e-300)
+    h = m.alpha / 2
+    drag = c_h * (Q if h == 1 else Q**h) + c_e * Q
+    return drag + c_a * Q**0.75 if m.k_a else drag
+
+
+def _shaft_of(m: DQMachine, co, i_d, i_q):
+    """Shaft torque T_em - T_fe [N m]; ``co`` None: a machine without iron loss."""
+    t_em = electromagnetic_torque(m.pole_pairs, m.psi_m, m.L_d, m.L_q, i_d, i_q)
+    return t_em if co is None else t_em - _drag_of(m, co, i_d, i_q)
+
+
+class _Model(NamedTuple):
+    """The model's functions with the derivatives the solver needs, by CasADi's automatic
+    differentiation of :func:`_shaft_of` and :func:`dq_voltage`, as numpy functions
+    (:func:`motor_design.symbolic.numpy_function`); ``c`` stands for the iron coefficients
+    (c_h, c_e, c_a) of :func:`_iron_coefficients`, per speed.
+
+    - ``circle_torque(th, r, *c) -> (T, dT/dth, d2T/dth2)`` on the current circle i = r (cos th, sin th);
+    - ``circle_voltage(th, r, w) -> (g, dg/dth, d2g/dth2)``, g = |v|^2 - V_max^2 there;
+    - ``ellipse(t, w, *c) -> (i_d, i_q, T, dT/dt, d2T/dt2, det Z)`` on the voltage ellipse
+      i = Z^-1 (V_max (cos t, sin t) - v(0)), Z = dv/di (it exists where det Z > 0);
+    - ``ellipse_point(t, w) -> (i_d, i_q, det Z)``;
+    - ``shaft(i_d, i_q, *c) -> (T, dT/di_d, dT/di_q, d2T/di_d2, d2T/di_d di_q, d2T/di_q2)``.
     """
-    xs = ca.SX.sym("x", x0.shape[0])
-    ps = [ca.SX.sym(f"a{k}", a.shape[0]) for k, a in enumerate(args)]
-    g = residual(xs, *ps)
-    own = {v.name() for v in ca.symvar(ca.vertcat(xs, *ps))}
-    free = [v for v in ca.symvar(g) if v.name() not in own]
-    step = ca.Function("step", [xs, *ps, *free], [xs - ca.solve(ca.jacobian(g, xs), g)])
-    res = ca.Function("res", [xs, *ps, *free], [ca.norm_inf(g)])
-    x = x0
-    for _ in range(steps):
-        x = step(x, *args, *free)
-    return x, res(x, *args, *free)
+
+    circle_torque: object
+    circle_voltage: object
+    ellipse: object
+    ellipse_point: object
+    shaft: object
 
 
-def _kernel_symbols(*names):
-    """Scalar inputs ``names`` (the first is w_m), the parameter vector and the model."""
-    syms = [ca.SX.sym(n) for n in names]
-    par = ca.SX.sym("par", len(_PARAM_NAMES))
-    M = _model(par)
-    return syms, par, M, M["pp"] * syms[0], M["psi"], M["Ld"], M["Lq"], M["V"]
+@functools.lru_cache(maxsize=128)
+def _model(m: DQMachine) -> _Model:
+    """The compiled functions of one machine (its constants folded in), built once."""
+    th, r, w, t, i_d, i_q = (ca.SX.sym(n) for n in ("th", "r", "w", "t", "i_d", "i_q"))
+    c = [ca.SX.sym(n) for n in ("c_h", "c_e", "c_a")]
+    co = tuple(c) if m.has_iron else None
 
+    def along(expr, x):
+        d1 = ca.jacobian(expr, x)
+        return [expr, d1, ca.jacobian(d1, x)]
 
-@lru_cache(maxsize=1)
-def _operating_kernel() -> ca.Function:
-    """(w_m, T_shaft, i_lim, params) -> minimum-current point meeting the voltage limit."""
-    (wm, T, I), par, M, w, psi, Ld, Lq, V = _kernel_symbols("wm", "T", "I")
-    t_scale = 1.5 * M["pp"] * psi * I
-    d = Lq - Ld
-
-    # mode 1: on the MTPA locus i_d(i_q) of the electromagnetic torque, T_em - T_fe = T
-    def mtpa_id(i_q):
-        return -2 * d * i_q**2 / (psi + ca.sqrt(psi**2 + 4 * d**2 * i_q**2))
-
-    def r_mtpa(x, a):
-        i_d = mtpa_id(x[0])
-        return (M["torque"](i_d, x[0]) - M["iron_torque"](i_d, x[0], a[0]) - a[1]) / a[2]
-
-    args = (ca.vertcat(wm, T, t_scale),)
-    iq1, res1 = _newton(r_mtpa, T / (1.5 * M["pp"] * psi), *args)
-    id1 = mtpa_id(iq1)
-    vd1, vq1 = M["voltage"](id1, iq1, w)
-    mode1 = (vd1**2 + vq1**2 <= V**2 * (1 + 1e-12)) * (res1 < TOL)
-
-    # mode 2: on the voltage limit, the intersection nearer the MTPA side
-    def r_fw(x, a):
-        vd, vq = M["voltage"](x[0], x[1], a[0] * M["pp"])
-        return ca.vertcat(
-            (vd**2 + vq**2) / V**2 - 1,
-            (M["torque"](x[0], x[1]) - M["iron_torque"](x[0], x[1], a[0]) - a[1]) / a[2],
-        )
-
-    # guess: the exact solution of an isotropic machine with R_s (a quadratic in i_d at the
-    # i_q of the torque), the root nearer the MTPA side
-    R = M["R"]
-    iq0 = T / (1.5 * M["pp"] * psi)
-    qa = R**2 + (w * Ld) ** 2
-    qb = -2 * R * w * Lq * iq0 + 2 * w * Ld * (R * iq0 + w * psi)
-    qc = (w * Lq * iq0) ** 2 + (R * iq0 + w * psi) ** 2 - V**2
-    disc = qb**2 - 4 * qa * qc
-    id0 = (-qb + ca.sqrt(ca.fmax(disc, 0))) / (2 * qa)
-    x2, res2 = _newton(r_fw, ca.vertcat(id0, iq0), *args)
-    id2, iq2 = x2[0], x2[1]
-    # on the minimum-current branch the voltage rises along the torque curve towards MTPA
-    xs = ca.SX.sym("xs", 2)
-    vd_s, vq_s = M["voltage"](xs[0], xs[1], w)
-    g_s = vd_s**2 + vq_s**2
-    t_s = M["torque"](xs[0], xs[1]) - M["iron_torque"](xs[0], xs[1], wm)
-    slope = ca.gradient(g_s, xs[0]) - ca.gradient(g_s, xs[1]) * ca.gradient(t_s, xs[0]) / ca.gradient(t_s, xs[1])
-    branch = ca.Function("branch", [xs, wm, par], [slope])(x2, wm, par)
-    # accepted on direct checks (near tangency Newton converges only linearly): voltage within
-    # the limit, torque met to 1e-7 of the scale, on the minimum-current branch
-    vd2, vq2 = M["voltage"](id2, iq2, w)
-    t_err = ca.fabs(M["torque"](id2, iq2) - M["iron_torque"](id2, iq2, wm) - T) / t_scale
-    mode2 = (vd2**2 + vq2**2 <= V**2 * (1 + 1e-6)) * (t_err < 1e-7) * (branch > 0) * (id2 <= id1 + 1e-9 * I)
-
-    i_d = ca.if_else(mode1, id1, id2)
-    i_q = ca.if_else(mode1, iq1, iq2)
-    within = i_d**2 + i_q**2 <= I**2 * (1 + 1e-9)
-    feasible = within * (mode1 + (1 - mode1) * mode2)
-    mode = feasible * ca.if_else(mode1, 1, 2)
-    vd, vq = M["voltage"](i_d, i_q, w)
-    T_em = M["torque"](i_d, i_q)
-    P_fe = M["iron_torque"](i_d, i_q, wm) * wm
-    return ca.Function(
-        "operating_point", [wm, T, I, par], [i_d, i_q, vd, vq, T_em, P_fe, mode, feasible],
-        ["speed", "torque", "i_lim", "par"], ["i_d", "i_q", "v_d", "v_q", "T_em", "P_fe", "mode", "feasible"],
+    cd, cq = r * ca.cos(th), r * ca.sin(th)
+    vd, vq = dq_voltage(m.R_s, m.L_d, m.L_q, m.psi_m, w, cd, cq)
+    i = ca.vertcat(i_d, i_q)
+    v = ca.vertcat(*dq_voltage(m.R_s, m.L_d, m.L_q, m.psi_m, w, i_d, i_q))
+    Z = ca.jacobian(v, i)
+    v0 = ca.substitute(v, i, ca.SX.zeros(2))
+    det = Z[0, 0] * Z[1, 1] - Z[0, 1] * Z[1, 0]
+    rhs = m.V_max * ca.vertcat(ca.cos(t), ca.sin(t)) - v0
+    ed = (Z[1, 1] * rhs[0] - Z[0, 1] * rhs[1]) / det
+    eq = (Z[0, 0] * rhs[1] - Z[1, 0] * rhs[0]) / det
+    T = _shaft_of(m, co, i_d, i_q)
+    grad = ca.gradient(T, i)
+    H = ca.jacobian(grad, i)
+    fn = ca.Function
+    return _Model(
+        numpy_function(fn("circle_torque", [th, r, *c], along(_shaft_of(m, co, cd, cq), th))),
+        numpy_function(fn("circle_voltage", [th, r, w], along(vd**2 + vq**2 - m.V_max**2, th))),
+        numpy_function(fn("ellipse", [t, w, *c], [ed, eq, *along(_shaft_of(m, co, ed, eq), t), det])),
+        numpy_function(fn("ellipse_point", [t, w], [ed, eq, det])),
+        numpy_function(fn("shaft", [i_d, i_q, *c], [T, grad[0], grad[1], H[0, 0], H[0, 1], H[1, 1]])),
     )  # fmt: skip
 
 
-@lru_cache(maxsize=1)
-def _envelope_kernel() -> ca.Function:
-    """(w_m, i_lim, sign, params) -> maximum |torque| point (modes 1, 2, 3)."""
-    (wm, I, s), par, M, w, psi, Ld, Lq, V = _kernel_symbols("wm", "I", "s")
-    d = Lq - Ld
-    args = (ca.vertcat(wm, s, I),)
-
-    # mode 1: MTPA at the current limit (closed form)
-    id1 = -2 * d * I**2 / (psi + ca.sqrt(psi**2 + 8 * d**2 * I**2))
-    iq1 = s * ca.sqrt(ca.fmax(I**2 - id1**2, 0))
-    vd1, vq1 = M["voltage"](id1, iq1, w)
-    mode1 = vd1**2 + vq1**2 <= V**2 * (1 + 1e-12)
-
-    # mode 3: MTPV, grad T parallel to grad |v|^2 on |v| = V
-    def r_mtpv(x, a):
-        vd, vq = M["voltage"](x[0], x[1], a[0] * M["pp"])
-        g = (vd**2 + vq**2) / V**2 - 1
-        T = M["torque"](x[0], x[1])
-        gx, gy = ca.gradient(g, x[0]), ca.gradient(g, x[1])
-        tx, ty = ca.gradient(T, x[0]), ca.gradient(T, x[1])
-        return ca.vertcat(g, (tx * gy - ty * gx) / (1.5 * M["pp"] * psi / V**2 * a[0] * M["pp"] * (psi + 1e-30)))
-
-    flux_max = V / ca.fmax(w, 1e-9)
-    a_ = 1 / Lq - 1 / Ld
-    b_ = psi / Ld
-    psi_d = 2 * a_ * flux_max**2 / (b_ + ca.sqrt(b_**2 + 8 * a_**2 * flux_max**2))  # R_s = 0 MTPV
-    id3_0 = (psi_d - psi) / Ld
-    iq3_0 = s * ca.sqrt(ca.fmax(flux_max**2 - psi_d**2, 0)) / Lq
-    x3, res3 = _newton(r_mtpv, ca.vertcat(id3_0, iq3_0), *args)
-    id3, iq3 = x3[0], x3[1]
-    mode3 = (res3 < TOL) * (id3**2 + iq3**2 <= I**2) * (s * iq3 > 0)
-
-    # mode 2: intersection of the current circle and the voltage ellipse
-    def r_cv(x, a):
-        vd, vq = M["voltage"](x[0], x[1], a[0] * M["pp"])
-        return ca.vertcat((x[0] ** 2 + x[1] ** 2) / a[2] ** 2 - 1, (vd**2 + vq**2) / V**2 - 1)
-
-    A = Ld**2 - Lq**2
-    B = 2 * psi * Ld
-    C = psi**2 + Lq**2 * I**2 - flux_max**2
-    disc = B**2 - 4 * A * C
-    id2_0 = -2 * C / (B + ca.sqrt(ca.fmax(disc, 0)))
-    id2_0 = ca.fmin(ca.fmax(id2_0, -I), I)
-    iq2_0 = s * ca.sqrt(ca.fmax(I**2 - id2_0**2, 0))
-    x2, res2 = _newton(r_cv, ca.vertcat(id2_0, iq2_0), *args)
-    id2, iq2 = x2[0], x2[1]
-    mode2 = (res2 < TOL) * (disc >= 0) * (s * iq2 > 0)
-
-    mode = ca.if_else(mode1, 1, ca.if_else(mode3, 3, ca.if_else(mode2, 2, 0)))
-    i_d = ca.if_else(mode1, id1, ca.if_else(mode3, id3, ca.if_else(mode2, id2, 0)))
-    i_q = ca.if_else(mode1, iq1, ca.if_else(mode3, iq3, ca.if_else(mode2, iq2, 0)))
-    T_em = M["torque"](i_d, i_q)
-    T_fe = M["iron_torque"](i_d, i_q, wm)
-    T_shaft = ca.if_else(mode > 0, T_em - T_fe, 0)
-    return ca.Function(
-        "envelope_point", [wm, I, s, par], [i_d, i_q, T_em, T_shaft, T_fe * wm, mode],
-        ["speed", "i_lim", "sign", "par"], ["i_d", "i_q", "T_em", "T_shaft", "P_fe", "mode"],
-    )  # fmt: skip
+def _c(co, k=None, col=False):
+    """The iron coefficients as arguments of the compiled functions: rows ``k``, as a column, or
+    zeros for a machine without iron."""
+    if co is None:
+        return (0.0, 0.0, 0.0)
+    out = tuple(np.asarray(x, float) for x in co)
+    if k is not None:
+        out = tuple(x[k] for x in out)
+    return tuple(x[:, None] for x in out) if col else out
 
 
-@lru_cache(maxsize=16)
-def _mapped(kind: str, n: int) -> ca.Function:
-    f = _operating_kernel() if kind == "operating" else _envelope_kernel()
-    return f.map(n)
+def _run(f, *args):
+    """A compiled function, its floating-point warnings off (NaN padding and the rows where the
+    ellipse does not exist are masked by the caller)."""
+    with np.errstate(all="ignore"):
+        return f(*args)
 
 
-def _row(x, n):
-    return np.broadcast_to(np.asarray(x, dtype=float).ravel(), (n,))[None, :]
+# --------------------------------------------------------------------------- periodic roots
+
+
+def _polish(fun, rows, lo, hi, f_lo):
+    """Roots in the brackets [lo, hi] (a sign change, or a zero at an end) of ``fun(x, rows) ->
+    (value, slope)``: Newton steps, bisection when a step leaves the bracket."""
+    lo, hi, f_lo = lo.copy(), hi.copy(), f_lo.copy()
+    x = 0.5 * (lo + hi)
+    active = np.arange(x.size)
+    for _ in range(MAX_ITER):
+        if active.size == 0:
+            break
+        xa = x[active]
+        v, dv = fun(xa, rows[active])
+        right = np.sign(v) == np.sign(f_lo[active])  # the root is to the right of xa
+        a = np.where(right, xa, lo[active])
+        b = np.where(right, hi[active], xa)
+        f_lo[active] = np.where(right, v, f_lo[active])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = v / dv
+        xn = xa - step
+        newton = (xn >= a) & (xn <= b)  # inclusive: at the root the step lands on the end just moved there
+        xn = np.where(v == 0, xa, np.where(newton, xn, 0.5 * (a + b)))
+        lo[active], hi[active], x[active] = a, b, xn
+        done = (newton & (np.abs(step) <= XTOL)) | (v == 0) | (b - a <= XTOL)
+        active = active[~done]
+    return x
+
+
+def _place(rows, values, n, k=K_ROOTS):
+    """Scatter per-row values (rows ascending, values in order within a row) into (n, k), NaN padded."""
+    out = np.full((n, k), np.nan)
+    if rows.size:
+        start = np.searchsorted(rows, rows, side="left")
+        slot = np.arange(rows.size) - start
+        keep = slot < k
+        out[rows[keep], slot[keep]] = values[keep]
+    return out
+
+
+def _grid_roots(fun, n, grid, scale):
+    """All roots of the 2 pi-periodic ``fun(t, rows) -> (value, slope)`` of n rows: sign changes
+    on ``grid`` (values below ``scale`` 1e-13 count as zero), polished. (n, K_ROOTS), sorted."""
+    rows_all = np.arange(n)
+    vals = fun(grid[None, :], rows_all[:, None])[0]
+    vals = np.where(np.abs(vals) <= 1e-13 * scale[:, None], 0.0, vals)
+    pos = vals > 0
+    change = pos != np.roll(pos, -1, axis=1)
+    rows, j = np.nonzero(change)
+    lo = grid[j]
+    hi = np.where(j + 1 < grid.size, grid[(j + 1) % grid.size], grid[0] + TWO_PI)
+    x = _polish(fun, rows, lo, hi, vals[rows, j])
+    return _place(rows, x, n)
+
+
+def _piece_roots(fun, E, FE, target):
+    """Roots of fun(t, rows) - target between consecutive extrema E (n, K, sorted, NaN padded)
+    with values FE: on each piece the function is monotone, so a sign change brackets its one root."""
+    n, K = E.shape
+    count = np.sum(np.isfinite(E), axis=1)
+    j = np.arange(K)[None, :]
+    wrap = j + 1 >= count[:, None]
+    nxt = np.where(wrap, 0, j + 1)
+    end = np.take_along_axis(E, nxt, 1) + np.where(wrap, TWO_PI, 0.0)
+    f_a = FE - target[:, None]
+    f_b = np.take_along_axis(FE, nxt, 1) - target[:, None]
+    valid = (j < count[:, None]) & (count[:, None] >= 2) & (f_a * f_b <= 0)
+    rows, jj = np.nonzero(valid)
+    x = _polish(lambda t, r: fun(t, r, target[r]), rows, E[rows, jj], end[rows, jj], f_a[rows, jj])
+    return _place(rows, x, n)
+
+
+def _torque_scale(m: DQMachine, current):
+    return 1.5 * m.pole_pairs * (m.psi_m + abs(m.L_d - m.L_q) * current) * np.maximum(current, 1e-12 * m.i_max)
+
+
+def _circle_intersections(m: DQMachine, w, r):
+    """Angles (n, K) where the circle of radius r meets the voltage ellipse."""
+    scale = 2 * (m.V_max + (abs(m.R_s) + w * max(m.L_d, m.L_q)) * r + w * m.psi_m) * (abs(m.R_s) + w * max(m.L_d, m.L_q)) * r
+    cv = _model(m).circle_voltage
+    ext = _grid_roots(lambda t, k: _run(cv, t, r[k], w[k])[1:], w.size, _grid(N_CIRCLE), scale)
+    g_ext = _run(cv, ext, r[:, None], w[:, None])[0]
+
+    def fun(t, k, target):
+        g, g1, _ = _run(cv, t, r[k], w[k])
+        return g - target, g1
+
+    return _piece_roots(fun, ext, g_ext, np.zeros(w.size))
+
+
+def _grid(n):
+    return np.linspace(0.0, TWO_PI, n, endpoint=False) + 0.1234  # off the axes (exact zeros there)
+
+
+def _circle_stationary(m: DQMachine, wm, r, co):
+    """Stationary points (i_d, i_q), (n, K), of the shaft torque on the circle of radius r."""
+    d = m.L_d - m.L_q
+    if co is None:  # 2 d r c^2 + psi c - d r = 0 in c = cos(theta): the two MTPA loci
+        c1 = 2 * d * r / (m.psi_m + np.sqrt(m.psi_m**2 + 8 * d**2 * r**2))
+        with np.errstate(divide="ignore"):
+            c2 = np.where(c1 != 0, -0.5 / np.where(c1 != 0, c1, 1.0), np.inf)
+        c = np.stack([c1, c1, c2, c2], axis=1)
+        sn = np.sqrt(np.maximum(1 - c**2, 0.0)) * np.array([1, -1, 1, -1])
+        ok = np.abs(c) <= 1
+        return np.where(ok, r[:, None] * c, np.nan), np.where(ok, r[:, None] * sn, np.nan)
+    scale = _torque_scale(m, r)
+
+    ct = _model(m).circle_torque
+
+    def fun(t, k):
+        return _run(ct, t, r[k], *_c(co, k))[1:]
+
+    th = _grid_roots(fun, wm.size, _grid(N_CIRCLE), scale)
+    return r[:, None] * np.cos(th), r[:, None] * np.sin(th)
+
+
+def _ellipse_stationary(m: DQMachine, wm):
+    """MTPV candidates per speed: stationary points (angles t, (n, K), sorted) of the shaft
+    torque along the voltage ellipse and their torques; NaN where the ellipse does not exist."""
+    w = m.pole_pairs * wm
+    co = _iron_coefficients(m, wm) if m.has_iron else None
+    det = _run(_model(m).ellipse_point, 0.0, w)[2]
+    ok = det > 0
+    scale = _torque_scale(m, m.i_max + m.V_max / np.sqrt(np.where(ok, det, 1.0)))  # i_max + ellipse size
+    el = _model(m).ellipse
+
+    def fun(t, k):
+        return _run(el, t, w[k], *_c(co, k))[3:5]
+
+    t = _grid_roots(fun, wm.size, _grid(N_ELLIPSE), scale)
+    t = np.where(ok[:, None], t, np.nan)
+    return t, _run(el, t, w[:, None], *_c(co, col=True))[2]
+
+
+# --------------------------------------------------------------------------- envelope
 
 
 @dataclass(frozen=True)
@@ -346,7 +423,7 @@ class Envelope:
     torque_em: np.ndarray  # N m, electromagnetic
     torque: np.ndarray  # N m, at the shaft (T_em - T_fe), signed
     p_iron: np.ndarray  # W
-    mode: np.ndarray  # int8: 1 MTPA, 2 current+voltage, 3 MTPV, 0 none
+    mode: np.ndarray  # int8: 1 MTPA, 2 current+voltage, 3 MTPV, 0 none (the other fields 0)
 
     @property
     def power(self) -> np.ndarray:
@@ -354,89 +431,139 @@ class Envelope:
         return self.torque * self.speed
 
 
+def _unique_speeds(wm):
+    u, inv = np.unique(wm, return_inverse=True)
+    return u, inv.ravel()
+
+
+def _envelope_points(m: DQMachine, wm, I, s: float):
+    """(i_d, i_q, mode) of the largest s * T_shaft over the feasible currents, per row."""
+    n, w = wm.size, m.pole_pairs * wm
+    co = _iron_coefficients(m, wm) if m.has_iron else None
+    co_col = None if co is None else _c(co, col=True)
+    # 1: stationary points on the circle, inside the ellipse
+    d1, q1 = _circle_stationary(m, wm, I, co)
+    vd, vq = dq_voltage(m.R_s, m.L_d, m.L_q, m.psi_m, w[:, None], d1, q1)
+    ok1 = vd**2 + vq**2 <= m.V_max**2 * (1 + V_TOL)
+    # 2: intersections of circle and ellipse
+    th = _circle_intersections(m, w, I)
+    d2, q2 = I[:, None] * np.cos(th), I[:, None] * np.sin(th)
+    ok2 = np.isfinite(th)
+    # 3: stationary points on the ellipse (once per speed), inside the circle
+    u, inv = _unique_speeds(wm)
+    t3 = _ellipse_stationary(m, u)[0][inv]
+    d3, q3, _ = _run(_model(m).ellipse_point, t3, w[:, None])
+    ok3 = np.isfinite(t3) & (d3**2 + q3**2 <= I[:, None] ** 2 * (1 + I_TOL))
+    i_d, i_q = np.concatenate([d1, d2, d3], axis=1), np.concatenate([q1, q2, q3], axis=1)
+    ok = np.concatenate([ok1, ok2, ok3], axis=1)
+    family = np.repeat([1, 2, 3], [d1.shape[1], d2.shape[1], d3.shape[1]])
+    with np.errstate(invalid="ignore"):
+        score = np.where(ok, s * _shaft_of(m, co_col, np.nan_to_num(i_d), np.nan_to_num(i_q)), -np.inf)
+    # the best candidate; ties within rounding (an intersection next to the MTPA point just
+    # below the base speed, the MTPV point on the circle) go to the lower mode
+    best = np.max(score, axis=1, keepdims=True)
+    k = np.argmax(score >= best - 1e-12 * _torque_scale(m, I)[:, None], axis=1)
+    rows = np.arange(n)
+    found = np.isfinite(best[:, 0])
+    mode = np.where(found, family[k], 0).astype(np.int8)
+    return np.where(found, i_d[rows, k], 0.0), np.where(found, i_q[rows, k], 0.0), mode
+
+
 def envelope(m: DQMachine, speed, current=None, sign: int = 1) -> Envelope:
-    """Maximum motoring (``sign=+1``) or generating (``sign=-1``) torque at each speed.
+    """Maximum motoring (``sign=+1``) or generating (``sign=-1``) shaft torque at each speed.
 
     ``speed`` and ``current`` broadcast against each other; ``current`` defaults to
-    ``m.i_max``.
+    ``m.i_max``. The torque is the largest (``sign=-1``: the most negative) the machine can
+    give: with a large resistive drop the motoring limit can be negative near the highest
+    speeds (the voltage is then met only while braking). Where no current within the limit
+    meets the voltage limit the mode is 0 and the other fields are 0.
     """
     speed = np.asarray(speed, dtype=float)
     current = np.asarray(m.i_max if current is None else current, dtype=float)
     shape = np.broadcast_shapes(speed.shape, current.shape)
-    n = int(np.prod(shape)) or 1
+    wm = np.broadcast_to(speed, shape).ravel().copy()
+    I = np.broadcast_to(current, shape).ravel().copy()
     s = float(np.sign(sign) or 1)
-    out = _mapped("envelope", n)(_row(speed, n), _row(current, n), s, m.params())
-    i_d, i_q, t_em, t_sh, p_fe, mode = (np.asarray(o).reshape(shape) for o in out)
-    # With a large resistive drop (R i / V above 0.2) the Newton solves start from poor
-    # guesses (they are exact for R = 0): a dense search of the feasible set's boundary guards
-    # them and replaces the solver's point where it finds more torque. Below that the solver
-    # is validated against brute force (tests), and "no mode" is a real speed limit.
-    sp, cu = np.broadcast_to(speed, shape), np.broadcast_to(current, shape)
-    guard = m.R_s * cu / m.V_max > 0.2
-    if guard.any():
-        gd, gq, gmode = _boundary_search(m, sp[guard], cu[guard], s)
-        g_em = electromagnetic_torque(m.pole_pairs, m.psi_m, m.L_d, m.L_q, gd, gq)
-        g_fe = np.asarray(_iron_fn()(gd[None], gq[None], sp[guard][None], m.params())).ravel()
-        g_sh = np.where(gmode > 0, g_em - g_fe, 0.0)
-        better = (gmode > 0) & ((mode[guard] == 0) | (s * g_sh > s * t_sh[guard] + 1e-9 * abs(g_sh)))
-        for arr, new in ((i_d, gd), (i_q, gq), (t_em, g_em), (t_sh, g_sh), (p_fe, g_fe * sp[guard]), (mode, gmode)):
-            sub = arr[guard]
-            sub[better] = new[better]
-            arr[guard] = sub
+    i_d, i_q, mode = _envelope_points(m, wm, I, s)
+    t_em = electromagnetic_torque(m.pole_pairs, m.psi_m, m.L_d, m.L_q, i_d, i_q)
+    t_fe = np.where(mode > 0, iron_drag_torque(m, i_d, i_q, wm), 0.0)
     return Envelope(
-        np.broadcast_to(speed, shape).copy(), np.broadcast_to(current, shape).copy(),
-        i_d, i_q, t_em, t_sh, p_fe, mode.astype(np.int8),
+        wm.reshape(shape), I.reshape(shape), i_d.reshape(shape), i_q.reshape(shape), t_em.reshape(shape),
+        (t_em - t_fe).reshape(shape), (t_fe * wm).reshape(shape), mode.reshape(shape),
     )  # fmt: skip
 
 
-@lru_cache(maxsize=1)
-def _iron_fn() -> ca.Function:
-    """T_fe(i_d, i_q, w_m, params) [N m], the drag of the iron loss (the kernels' model)."""
-    i_d, i_q, wm = ca.SX.sym("i_d"), ca.SX.sym("i_q"), ca.SX.sym("wm")
-    par = ca.SX.sym("par", len(_PARAM_NAMES))
-    return ca.Function("iron_torque", [i_d, i_q, wm, par], [_model(par)["iron_torque"](i_d, i_q, wm)])
+def base_speed(m: DQMachine, current=None, sign: int = 1) -> float:
+    """Mechanical speed [rad/s] up to which the envelope of ``current`` (default ``i_max``) is in
+    MTPA (mode 1): where the circle's torque-optimal point reaches the voltage limit. Without
+    iron that is the MTPA point and |v(w)|^2 = V_max^2 a quadratic in w (eq 3.71); with R_s the
+    generating one (``sign=-1``) is higher (the resistive drop then opposes the back EMF). 0 when
+    R_s i > V_max."""
+    I = float(m.i_max if current is None else current)
+    s = float(np.sign(sign) or 1)
+    if m.R_s**2 * I**2 >= m.V_max**2:
+        return 0.0
+    if not m.has_iron:
+        i_d, i_q = mtpa_current(m, I)
+        return _voltage_root(m, i_d, s * i_q)
+
+    def excess(wm):  # |v|^2 - V^2 of the circle's best point at wm
+        i_d, i_q = _circle_best(m, np.array([wm]), np.array([I]), s)
+        vd, vq = dq_voltage(m.R_s, m.L_d, m.L_q, m.psi_m, m.pole_pairs * wm, i_d, i_q)
+        return float(vd[0] ** 2 + vq[0] ** 2 - m.V_max**2)
+
+    i_d, i_q = mtpa_current(m, I)
+    lo, hi = 0.0, max(_voltage_root(m, i_d, s * i_q), 1e-9)
+    f_lo, f_hi = excess(lo), excess(hi)
+    while f_hi <= 0 and hi < 1e12:
+        lo, f_lo, hi = hi, f_hi, 2 * hi
+        f_hi = excess(hi)
+    side = 0
+    for _ in range(100):  # Illinois: regula falsi halving the weight of an end kept twice
+        mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        if not lo < mid < hi:
+            mid = 0.5 * (lo + hi)
+        f_mid = excess(mid)
+        if f_mid <= 0:
+            lo, f_lo = mid, f_mid
+            f_hi, side = (f_hi / 2, -1) if side == -1 else (f_hi, -1)
+        else:
+            hi, f_hi = mid, f_mid
+            f_lo, side = (f_lo / 2, 1) if side == 1 else (f_lo, 1)
+        if hi - lo <= 1e-15 * hi or f_mid == 0:
+            break
+    return lo
 
 
-def _boundary_search(m: DQMachine, speed, current, sign: float, n: int = 2001):
-    """Largest sign * T_em on the boundary of {|i| <= I} intersected with {|v| <= V}: points of
-    the current circle inside the voltage limit and points of the voltage ellipse (eq 3.71
-    with R_s) inside the current circle, n of each. Quadratic near the optimum, so the torque
-    is found to about (pi / n)^2 relative. Returns i_d, i_q and the mode (1 current limit only,
-    2 both, 3 voltage limit only, 0 none)."""
-    w = m.pole_pairs * np.asarray(speed, float)[:, None]
-    I = np.asarray(current, float)[:, None]
-    th = np.linspace(0.0, np.pi, n)[None, :]
-    cd, cq = I * np.cos(th), sign * I * np.sin(th)
-    vd, vq = dq_voltage(m.R_s, m.L_d, m.L_q, m.psi_m, w, cd, cq)
-    v2 = vd**2 + vq**2
-    c_ok = v2 <= m.V_max**2
-    t = np.linspace(0.0, 2 * np.pi, 2 * n)[None, :]
-    a, b = m.V_max * np.cos(t), m.V_max * np.sin(t) - w * m.psi_m
-    det = m.R_s**2 + w**2 * m.L_d * m.L_q
-    ed = (m.R_s * a + w * m.L_q * b) / det
-    eq = (-w * m.L_d * a + m.R_s * b) / det
-    e_ok = (ed**2 + eq**2 <= I**2) & (sign * eq >= 0)
+def _voltage_root(m: DQMachine, i_d, i_q) -> float:
+    """The positive mechanical speed at which the point (i_d, i_q) reaches |v| = V_max."""
+    a = (m.L_q * i_q) ** 2 + (m.L_d * i_d + m.psi_m) ** 2
+    b = 2 * (-m.R_s * i_d * m.L_q * i_q + m.R_s * i_q * (m.L_d * i_d + m.psi_m))
+    c = m.R_s**2 * (i_d**2 + i_q**2) - m.V_max**2
+    if c >= 0:
+        return 0.0
+    return float((-b + np.sqrt(b * b - 4 * a * c)) / (2 * a) / m.pole_pairs)
 
-    def torque(i_d, i_q):
-        return sign * electromagnetic_torque(m.pole_pairs, m.psi_m, m.L_d, m.L_q, i_d, i_q)
 
-    tc = np.where(c_ok, torque(cd, cq), -np.inf)
-    te = np.where(e_ok, torque(ed, eq), -np.inf)
-    kc, ke = np.argmax(tc, axis=1), np.argmax(te, axis=1)
-    rows = np.arange(len(kc))
-    best_c, best_e = tc[rows, kc], te[rows, ke]
-    use_c = best_c >= best_e
-    i_d = np.where(use_c, cd[rows, kc], ed[rows, ke])
-    i_q = np.where(use_c, cq[rows, kc], eq[rows, ke])
-    found = np.isfinite(np.maximum(best_c, best_e))
-    on_v = np.isclose(v2[rows, kc], m.V_max**2, rtol=1e-3)
-    mode = np.where(~found, 0, np.where(use_c, np.where(on_v, 2, 1), 3)).astype(np.int8)
-    return np.where(found, i_d, 0.0), np.where(found, i_q, 0.0), mode
+def _circle_best(m: DQMachine, wm, I, s: float):
+    """The point of largest s * T_shaft on the current circle (voltage ignored)."""
+    co = _iron_coefficients(m, wm) if m.has_iron else None
+    i_d, i_q = _circle_stationary(m, wm, I, co)
+    co_col = None if co is None else _c(co, col=True)
+    with np.errstate(invalid="ignore"):
+        score = np.where(np.isfinite(i_d), s * _shaft_of(m, co_col, np.nan_to_num(i_d), np.nan_to_num(i_q)), -np.inf)
+    k = np.argmax(score, axis=1)
+    rows = np.arange(wm.size)
+    return i_d[rows, k], i_q[rows, k]
+
+
+# --------------------------------------------------------------------------- operating points
 
 
 @dataclass(frozen=True)
 class OperatingPoints:
-    """Minimum-current operating points for requested shaft torques and speeds."""
+    """Minimum-current operating points for requested shaft torques and speeds (NaN where
+    infeasible)."""
 
     speed: np.ndarray
     torque: np.ndarray  # requested shaft torque
@@ -459,13 +586,141 @@ class OperatingPoints:
         return 1.5 * (self.v_d * self.i_d + self.v_q * self.i_q)
 
 
+def _mtpa_locus(m: DQMachine, T_em):
+    """The point of the (electromagnetic) MTPA locus with torque T_em: Newton on i_q along
+    i_d(i_q) = -2 d i_q^2 / (psi + sqrt(psi^2 + 4 d^2 i_q^2)), d = L_q - L_d. The torque is
+    convex along the locus and the start T / (3/2 p psi) lies beyond the root, so the steps
+    approach it monotonically (quadratically once near)."""
+    k, dd, psi = 1.5 * m.pole_pairs, m.L_q - m.L_d, m.psi_m
+    i_q = np.asarray(T_em, float) / (k * psi)
+    for _ in range(100):
+        S = np.sqrt(psi**2 + 4 * dd**2 * i_q**2)
+        i_d = -2 * dd * i_q**2 / (psi + S)
+        step = (k * i_q * (psi - dd * i_d) - T_em) / (k * (psi - dd * i_d) + 2 * k * dd**2 * i_q**2 / S)
+        i_q = i_q - step
+        if np.all(np.abs(step) <= 1e-15 * (np.abs(i_q) + 1e-300)):
+            break
+    return -2 * dd * i_q**2 / (psi + np.sqrt(psi**2 + 4 * dd**2 * i_q**2)), i_q
+
+
+def _far_locus(m: DQMachine, T_em, r_max):
+    """The point with torque T_em on the second locus of stationary torque on circles (i_d >
+    psi / (L_q - L_d): the reluctance torque against the magnet's; local minimum of the current
+    on the other branch of the torque curve), within current r_max; NaN where none."""
+    d, psi, k = m.L_d - m.L_q, m.psi_m, 1.5 * m.pole_pairs
+    n = np.size(T_em)
+    if d == 0:
+        return np.full(n, np.nan), np.full(n, np.nan)
+
+    def point(r):
+        c1 = 2 * d * r / (psi + np.sqrt(psi**2 + 8 * d**2 * r**2))
+        c2 = np.clip(-0.5 / c1, -1.0, 1.0)
+        sn = r * np.sqrt(1 - c2**2)
+        return r * c2, sn, k * sn * np.abs(psi + d * r * c2)
+
+    r0 = psi / abs(d)
+    T = np.abs(T_em)
+    ok = (r_max > r0) & (point(np.maximum(r_max, r0))[2] >= T)
+    lo, hi = np.full(n, r0), np.maximum(r_max, r0)
+    for _ in range(200):  # |T| grows with the current along the locus
+        mid = 0.5 * (lo + hi)
+        below = point(mid)[2] < T
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        if np.all(hi - lo <= 1e-15 * hi):
+            break
+    i_d, sn, _ = point(hi)
+    i_q = -np.sign(T_em) * sn  # psi + d i_d < 0 on this locus
+    return np.where(ok, i_d, np.nan), np.where(ok, i_q, np.nan)
+
+
+def _newton_locus(m: DQMachine, co, T, i_d, i_q, scale, side):
+    """With iron: Newton on (T_shaft - T, d T_shaft / d theta) from (i_d, i_q), the maximum of
+    ``side`` * T_shaft on its current circle that gives T. NaN where it does not converge (or
+    converges to a minimum)."""
+    sh = _model(m).shaft
+    for _ in range(40):
+        f, gd, gq, hdd, hdq, hqq = _run(sh, i_d, i_q, *_c(co))
+        r1, r2 = f - T, -i_q * gd + i_d * gq
+        J21, J22 = -i_q * hdd + gq + i_d * hdq, -gd - i_q * hdq + i_d * hqq
+        with np.errstate(divide="ignore", invalid="ignore"):
+            det = gd * J22 - gq * J21
+            dd, dq = (r1 * J22 - gq * r2) / det, (gd * r2 - J21 * r1) / det
+        i_d, i_q = i_d - dd, i_q - dq
+        if np.all(~np.isfinite(dd) | (np.abs(dd) + np.abs(dq) <= 1e-13 * (np.abs(i_d) + np.abs(i_q) + 1e-300))):
+            break
+    f, f1, f2 = _run(_model(m).circle_torque, np.arctan2(i_q, i_d), np.hypot(i_d, i_q), *_c(co))
+    ok = (np.abs(f - T) <= 1e-10 * scale) & (np.abs(f1) <= 1e-8 * scale) & (side * f2 <= 0)
+    return np.where(ok, i_d, np.nan), np.where(ok, i_q, np.nan)
+
+
+def _torque_curve_minima(m: DQMachine, wm, T, lim, co):
+    """The local minima of the current on the torque curve T_shaft = T (mode-1 candidates):
+    (main locus, far locus) points, each (i_d, i_q), NaN where absent."""
+    scale = _torque_scale(m, lim)
+    if co is None:
+        return _mtpa_locus(m, T), _far_locus(m, T, lim)
+    drag0 = _drag_of(m, co, 0.0, 0.0)
+    side = np.where(T >= -drag0, 1.0, -1.0)  # at no current the shaft torque is -T_fe(0)
+    out = []
+    for start in (_mtpa_locus, lambda m_, t: _far_locus(m_, t, lim)):
+        i_d, i_q = start(m, T + drag0)  # the electromagnetic locus, the drag of the result added
+        i_d, i_q = start(m, T + _drag_of(m, co, np.nan_to_num(i_d), np.nan_to_num(i_q)))
+        out.append(_newton_locus(m, co, T, i_d, i_q, scale, side))
+    return out[0], out[1]
+
+
+def _operating(m: DQMachine, wm, T, lim):
+    """(i_d, i_q, mode) of the minimum-current point meeting the voltage limit (NaN, 0 if none
+    within ``lim``)."""
+    n, w = wm.size, m.pole_pairs * wm
+    co = _iron_coefficients(m, wm) if m.has_iron else None
+    V2 = m.V_max**2 * (1 + V_TOL)
+
+    def inside(i_d, i_q):
+        vd, vq = dq_voltage(m.R_s, m.L_d, m.L_q, m.psi_m, w, i_d, i_q)
+        return np.isfinite(i_d) & (vd**2 + vq**2 <= V2)
+
+    (a_d, a_q), (f_d, f_q) = _torque_curve_minima(m, wm, T, lim, co)
+    mode1 = inside(a_d, a_q)
+    # on the voltage limit: roots of T(t) - T along the ellipse, between its extrema (per speed)
+    u, inv = _unique_speeds(wm)
+    E, FE = (x[inv] for x in _ellipse_stationary(m, u))
+
+    el = _model(m).ellipse
+
+    def fun(t, k, target):
+        f, f1 = _run(el, t, w[k], *_c(co, k))[2:4]
+        return f - target, f1
+
+    todo = np.flatnonzero(~mode1)
+    t = np.full((n, K_ROOTS), np.nan)
+    if todo.size:
+        sub = _piece_roots(lambda x, k, z: fun(x, todo[k], z), E[todo], FE[todo], T[todo])
+        t[todo] = sub
+    b_d, b_q, _ = _run(_model(m).ellipse_point, t, w[:, None])
+    cur_b = np.where(np.isfinite(t), np.hypot(b_d, b_q), np.inf)
+    kb = np.argmin(cur_b, axis=1)
+    rows = np.arange(n)
+    b_d, b_q, cur_b = b_d[rows, kb], b_q[rows, kb], cur_b[rows, kb]
+    far = inside(f_d, f_q) & ~mode1 & (np.hypot(f_d, f_q) < cur_b)
+    i_d = np.where(mode1, a_d, np.where(far, f_d, b_d))
+    i_q = np.where(mode1, a_q, np.where(far, f_q, b_q))
+    ok = np.isfinite(i_d) & (i_d**2 + i_q**2 <= lim**2 * (1 + 1e-9))
+    mode = np.where(ok, np.where(mode1 | far, 1, 2), 0).astype(np.int8)
+    return np.where(ok, i_d, np.nan), np.where(ok, i_q, np.nan), mode
+
+
 def operating_points(m: DQMachine, speed, torque, current_limit=None) -> OperatingPoints:
     """For each (speed, shaft torque): the minimum-current point that meets the voltage
-    limit, or infeasible if it needs more than ``current_limit`` (default ``m.i_max``)."""
-    speed, torque = np.broadcast_arrays(np.asarray(speed, float), np.asarray(torque, float))
+    limit, or infeasible (NaN, mode 0) if it needs more than ``current_limit`` (default
+    ``m.i_max``)."""
+    lim_in = m.i_max if current_limit is None else current_limit
+    speed, torque, lim = np.broadcast_arrays(*(np.asarray(x, float) for x in (speed, torque, lim_in)))
     shape = speed.shape
-    n = int(np.prod(shape)) or 1
-    lim = m.i_max if current_limit is None else current_limit
-    out = _mapped("operating", n)(_row(speed, n), _row(torque, n), _row(lim, n), m.params())
-    i_d, i_q, v_d, v_q, t_em, p_fe, mode, ok = (np.asarray(o).reshape(shape) for o in out)
-    return OperatingPoints(speed.copy(), torque.copy(), i_d, i_q, v_d, v_q, t_em, p_fe, mode.astype(np.int8), ok > 0.5)
+    wm, T, L = (x.ravel().copy() for x in (speed, torque, lim))
+    i_d, i_q, mode = _operating(m, wm, T, L)
+    v_d, v_q = dq_voltage(m.R_s, m.L_d, m.L_q, m.psi_m, m.pole_pairs * wm, i_d, i_q)
+    t_em = electromagnetic_torque(m.pole_pairs, m.psi_m, m.L_d, m.L_q, i_d, i_q)
+    p_fe = iron_drag_torque(m, i_d, i_q, wm) * wm
+    out = (x.reshape(shape) for x in (i_d, i_q, v_d, v_q, t_em, p_fe))
+    return OperatingPoints(speed.copy(), torque.copy(), *out, mode.reshape(shape), (mode > 0).reshape(shape))

@@ -4,10 +4,13 @@ import numpy as np
 import pytest
 
 from motor_design.field_weakening import DQMachine, base_speed, envelope, operating_points, voltage_ellipse
-from motor_design.pipeline import dq_machine_from_params
+from motor_design.pipeline import dq_machine_from_design, dq_machine_from_params, run_design
 from motor_design.spec import load_spec
 
 from .conftest import EXAMPLES
+from .test_field_weakening_reference import (
+    ROWS, check_base_speed, check_envelope, check_operating_points, machine, reference_envelope,
+)  # fmt: skip
 
 RPM = np.pi / 30
 
@@ -59,12 +62,12 @@ def test_spm_without_resistance_equals_the_closed_form(psi):
         assert (e.mode == 0).any()  # finite maximum speed
 
 
-def brute_force_envelope(m: DQMachine, speed, sign=1, n=1201):
-    """Largest sign * T over a fine polar grid of the current disc, voltage limit with R_s.
-    The optimum is on the boundary of the feasible set; a grid of n radii and 4n angles
-    brackets it to about (pi / 4n) of the angle, under 0.05 % of the torque."""
+def brute_force_envelope(m: DQMachine, speed, sign=1, n=801):
+    """Largest sign * T over a fine polar grid of the whole current disc (both signs of i_q:
+    near the highest speeds the best motoring torque can be negative), voltage limit with R_s.
+    n radii and 8n angles bracket the optimum to about pi / 4n of the angle, 0.1 % of the torque."""
     r = np.linspace(0, m.i_max, n)[:, None]
-    th = np.linspace(0, np.pi, 4 * n)[None, :] * sign
+    th = np.linspace(-np.pi, np.pi, 8 * n)[None, :]
     i_d, i_q = r * np.cos(th), r * np.sin(th)
     out = []
     for s in np.atleast_1d(speed):
@@ -73,21 +76,35 @@ def brute_force_envelope(m: DQMachine, speed, sign=1, n=1201):
         v_q = m.R_s * i_q + w * (m.L_d * i_d + m.psi_m)
         T = 1.5 * m.pole_pairs * (m.psi_m * i_q + (m.L_d - m.L_q) * i_d * i_q)
         ok = v_d**2 + v_q**2 <= m.V_max**2
-        out.append(sign * np.max(np.where(ok, sign * T, -np.inf)) if ok.any() else 0.0)
+        out.append(sign * np.max(np.where(ok, sign * T, -np.inf)) if ok.any() else np.nan)
     return np.array(out)
 
 
-@pytest.mark.parametrize("machine", [ipm(0.0), ipm(0.02), spm(R=0.87e-3), spm(R=3e-3, psi=0.02)], ids=["ipm", "ipm-R", "spm-R", "spm-R-inner"])
+MACHINES = [ipm(0.0), ipm(0.02), spm(R=0.87e-3), spm(R=3e-3, psi=0.02)]
+MACHINE_IDS = ["ipm", "ipm-R", "spm-R", "spm-R-inner"]
+
+
+@pytest.mark.parametrize("machine", MACHINES, ids=MACHINE_IDS)
 @pytest.mark.parametrize("sign", [1, -1])
-def test_envelope_against_brute_force(machine, sign):
-    """Within 0.2 % of an independent search over the current disc (R_s > 0, L_d != L_q)."""
+def test_envelope_against_the_reference(machine, sign):
+    """To 1e-6 of the exact ray-by-ray reference (R_s > 0, L_d != L_q), all modes feasible."""
     speed = np.linspace(200 * RPM, machine.speed_max, 12)
     e = envelope(machine, speed, sign=sign)
-    ref = brute_force_envelope(machine, speed, sign)
+    ref = reference_envelope(machine, speed, np.full(speed.size, machine.i_max), sign)[0]
     assert np.all(e.mode > 0)
-    np.testing.assert_allclose(e.torque, ref, rtol=2e-3, atol=1e-3)
-    # the search cannot beat the solver: the solver is the optimum, the grid lies inside
-    assert np.all(sign * e.torque >= sign * ref - 1e-9 * abs(ref).max())
+    np.testing.assert_allclose(e.torque, ref, rtol=1e-6, atol=1e-9 * abs(ref).max())
+
+
+@pytest.mark.parametrize("machine", MACHINES[1::2], ids=MACHINE_IDS[1::2])
+def test_reference_agrees_with_a_grid_search(machine):
+    """The reference (and so the solver) is the optimum: a plain grid of the disc comes within
+    its resolution (0.2 %) and never beats it."""
+    speed = np.linspace(200 * RPM, machine.speed_max, 4)
+    for sign in (1, -1):
+        ref = reference_envelope(machine, speed, np.full(speed.size, machine.i_max), sign)[0]
+        grid = brute_force_envelope(machine, speed, sign)
+        np.testing.assert_allclose(ref, grid, rtol=2e-3)
+        assert np.all(sign * ref >= sign * grid - 1e-12 * abs(ref).max())
 
 
 def test_ipm_has_all_three_modes():
@@ -205,15 +222,80 @@ def test_regression_salient_machine_near_its_envelope():
 
 @pytest.mark.parametrize("R", [0.02, 0.06])
 @pytest.mark.parametrize("sign", [1, -1])
-def test_large_resistive_drop_against_brute_force(R, sign):
+def test_large_resistive_drop_against_the_reference(R, sign):
     """Regression (review): with R_s i_max / V_max of 0.4 the Newton guesses (exact for R_s = 0)
     failed just above the base speed, and with R_s i_max > V_max (1.2 here) the standstill
-    torque came out 0 instead of the MTPA torque at the current V / R_s. A boundary search
-    guards such machines; the envelope agrees with the brute force within 0.2 %."""
+    torque came out 0 instead of the MTPA torque at the current V / R_s. With 1.2 the best
+    motoring torque turns negative above about 2800 rpm (the voltage limit is then met only
+    while braking), which a search of the i_q > 0 half of the disc reported as 0."""
     m = DQMachine(2, R, 1e-4, 1e-4, 0.05, 20.0, 400.0, 10e6, 6000 * RPM)
     speed = np.r_[0.0, np.linspace(50 * RPM, m.speed_max, 15)]
     e = envelope(m, speed, sign=sign)
-    ref = brute_force_envelope(m, speed, sign)
-    np.testing.assert_allclose(e.torque, ref, rtol=2e-3, atol=1e-3 * abs(ref).max())
+    ref = reference_envelope(m, speed, np.full(speed.size, m.i_max), sign)[0]
+    np.testing.assert_allclose(e.torque, ref, rtol=1e-6, atol=1e-9 * abs(ref).max())
     if R * m.i_max > m.V_max:
-        assert abs(e.torque[0]) == pytest.approx(1.5 * 2 * 0.05 * m.V_max / R, rel=2e-3)
+        assert abs(e.torque[0]) == pytest.approx(1.5 * 2 * 0.05 * m.V_max / R, rel=1e-12)
+        if sign == 1:
+            assert e.torque[-1] < 0
+
+
+# --------------------------------------------------------------------------- issue 12
+
+
+def test_regression_envelope_rows_near_the_speed_limit():
+    """Issue 12: with R_s i_max / V_max = 0.46 and L_q / L_d = 1.03 (psi_m / (L_d i_max) = 2.5: a
+    finite maximum speed) the rows of 12 current densities missed values (mode 0) or came out
+    up to 99 % low near the highest speeds each reaches: the intersection started from the
+    R_s = 0 guess (8 Newton steps, short near tangency or on the other intersection),
+    ``disc >= 0`` rejected intersections that exist only through R_s, the motoring search kept to
+    i_q > 0, and the resistance guard switched on only above R i / V = 0.2 per row."""
+    m = machine(1.03, 2.51, 0.46, 4)
+    check_envelope(m, np.linspace(0.0, 3.2, 41) * base_speed(m), ROWS)
+
+
+@pytest.fixture(scope="module")
+def machine_400V():
+    """The shipped 400 V design's dq model (iron included), sized by the pipeline."""
+    spec, _ = load_spec(EXAMPLES / "p4_400V_12s10p.yaml")
+    return dq_machine_from_design(run_design(spec, stop_after="geometry"))
+
+
+def test_regression_400V_envelope_at_100_krpm(machine_400V):
+    """Issue 12: at 100 krpm (7 x the spec's top speed) the envelope maximised T_em (6.30 N m,
+    right without iron) and then took off the iron drag of that point (4.71 N m): 1.59 N m at
+    the shaft. The shaft torque's own maximum moves to less flux and less drag: 1.609 N m
+    (reference, eq 3.92 again and a search of the whole disc). Generating: -11.174 N m."""
+    m = machine_400V
+    speed = np.array([0.0, 5000, 10500, 13931, 30000, 100000]) * RPM
+    ref = check_envelope(m, speed, [1.0])
+    assert ref[1][0, -1] == pytest.approx(1.609, abs=1e-3) and ref[-1][0, -1] == pytest.approx(-11.174, abs=1e-3)
+
+
+def test_regression_400V_generating_points_above_10500_rpm(machine_400V):
+    """Issue 12: on the 400 V map grid (201 x 201) 32 feasible generating points above 10.5
+    krpm were infeasible: the mode-2 guess ignored the iron drag and started at the ellipse's
+    centre, and Newton went to the high-current root (245 A against 216 A). Every point of the
+    grid above 10.5 krpm against the reference, the minimum current on a sample."""
+    m = machine_400V
+    speed = np.linspace(0, m.speed_max, 201)
+    t_top = max(np.max(envelope(m, speed).torque), -np.min(envelope(m, speed, sign=-1).torque))
+    op = check_operating_points(m, speed[speed > 10500 * RPM], m.i_max, torque=np.linspace(-t_top, t_top, 201), n_current=20)
+    assert np.count_nonzero(op.feasible & (op.torque < 0)) > 1500
+
+
+def test_regression_saliency_3_points_near_the_envelope():
+    """Issue 12: L_q = 3 L_d with the ellipse centre deep inside the circle (psi_m / (L_d i_max)
+    = 0.45), R_s i_max / V_max = 0.2: 28 feasible points of a 201 x 201 grid, within 2e-5 to
+    2e-3 of the envelope, were infeasible: Newton converges only linearly near the tangency of
+    the torque curve and the ellipse and the 1e-7 torque acceptance rejected its answer."""
+    m = machine(3.0, 0.45, 0.2, 4)
+    check_operating_points(m, np.linspace(0, 6 * base_speed(m), 201), m.i_max, n_torque=201, n_current=40)
+
+
+@pytest.mark.parametrize("machine", MACHINES, ids=MACHINE_IDS)
+def test_base_speed_is_where_the_envelope_leaves_mtpa(machine):
+    """Mode 1 up to base_speed(m, current, sign) and not above, for every row and both signs;
+    with R_s the generating base speed is the higher (the resistive drop opposes the EMF)."""
+    check_base_speed(machine, ROWS)
+    if machine.R_s > 0:
+        assert base_speed(machine, sign=-1) > base_speed(machine)

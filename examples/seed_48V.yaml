@@ -38,6 +38,12 @@ motor:
   rotor_to_stator_radius_ratio: 0.5 # seed Table 3.7
   air_gap_mm: 0.5
   magnet_fraction: 0.9
+  # Not in the seed, which counts no magnet loss (3.6.2). Magnets cut into 4 pieces across the
+  # pole (13 mm, below the 16 mm skin depth of the 4-pole-pair slot harmonic at 14,000 rpm)
+  # and 10 along the 200 mm stack, as concentrated-winding SPM rotors at these speeds usually
+  # are; 1 and 1 (one block per pole) raise the magnet-loss estimate about 2.5 times.
+  magnet_segments_circumferential: 4
+  magnet_segments_axial: 10
   packing_factor: 0.4
   stacking_factor: 0.95
   slot_opening_mm: 2
@@ -67,6 +73,7 @@ cooling:                            # seed Tables 3.11 and 3.12
   winding_limit_C: 180
   magnet_limit_C: 100
   # The seed's Motor-CAD analysis counts Joule and iron loss only (seed 3.6.2). Here the
-  # magnet eddy loss of the stator MMF harmonics is estimated (unsegmented magnets); the
+  # magnet eddy loss of the stator MMF harmonics is estimated (for the segments above, an
+  # upper estimate); it is in the map file's p_loss, DC current and efficiency, and the
   # report also gives the seed comparison without it. Set none to leave it out.
   magnet_loss_model: harmonic_estimate

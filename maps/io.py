@@ -21,7 +21,12 @@ import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
 from p4base.atomic import atomic_path, write_bytes
-from .schema import ENVELOPE_FIELDS, GRID_FIELDS, SCHEMA, SCHEMA_VERSION, OperatingMaps, ThermalMaps
+from .schema import (
+    ENVELOPE_FIELDS, GRID_FIELDS, LOSS_COMPONENTS, LOSS_COMPONENTS_1_0, SCHEMA, SCHEMA_VERSION, OperatingMaps, ThermalMaps,
+)  # fmt: skip
+
+# datasets schema 1.1 added: a 1.0 file is read without them (p_magnet: zero, the em limits: NaN)
+_NEW_IN_1_1 = {"p_magnet", "torque_em_max", "torque_em_min"}
 
 __all__ = ["write_map_file", "read_map_file", "MotorMaps", "MapFileError", "grid_interpolator", "fill_along_torque", "h5_create"]
 
@@ -90,7 +95,9 @@ def write_map_file(path, maps: OperatingMaps, spec_yaml: str = "", generator: st
             gs = _scale(g, "speed", maps.speed, "rad/s", "mechanical speed")
             gt = _scale(g, "torque", maps.torque, "N m", "shaft torque, negative when generating")
             for name, (units, long_name) in GRID_FIELDS.items():
-                _dataset(g, name, maps.grid[name], units, long_name, (gs, gt))
+                ds = _dataset(g, name, maps.grid[name], units, long_name, (gs, gt))
+                if name == "p_loss":
+                    ds.attrs["components"] = np.array(LOSS_COMPONENTS, dtype=h5py.string_dtype())
             _dataset(g, "feasible", maps.feasible.astype(bool), "1", "operating point within the current and voltage limits", (gs, gt))
             if maps.thermal is not None:
                 _write_thermal(f, maps.thermal, gs, gt)
@@ -103,7 +110,7 @@ def _write_thermal(f, th: ThermalMaps, grid_speed, grid_torque):
     gs = _scale(t, "speed", grid_speed[()], "rad/s", "mechanical speed")
     _scale(t, "torque", grid_torque[()], "N m", "shaft torque, negative when generating")
     for k, v in th.attrs.items():
-        t.attrs[k] = _attr(v)
+        t.attrs[k] = np.array(list(v), dtype=h5py.string_dtype()) if k == "loss_basis" else _attr(v)
     # the study points with their own dimension scales (no phony dimensions in xarray)
     pts = np.asarray(th.points, float)
     sp = _scale(t, "point", np.arange(pts.shape[0], dtype=float), "1", "study point index")
@@ -154,6 +161,15 @@ def grid_interpolator(speed, torque, table, feasible=None, fill_value=np.nan) ->
     return RegularGridInterpolator((speed, torque), fill_along_torque(data), bounds_error=False, fill_value=fill_value)
 
 
+def _strings(value) -> tuple:
+    """A list-of-names attribute (an HDF5 string array, or one string) as a tuple of str."""
+    if value is None:
+        return ()
+    if isinstance(value, (str, bytes)):
+        value = [value]
+    return tuple(v.decode() if isinstance(v, bytes) else str(v) for v in np.atleast_1d(value))
+
+
 class MotorMaps:
     """A map file in memory, with interpolators. All inputs and outputs SI (current
     density in A/mm^2)."""
@@ -181,7 +197,7 @@ class MotorMaps:
         with handle as f:
             schema = f.attrs.get("schema")
             version = str(f.attrs.get("schema_version", ""))
-            if schema != SCHEMA or version.split(".")[0] != SCHEMA_VERSION.split(".")[0]:
+            if schema != SCHEMA or version.split(".")[0] != SCHEMA_VERSION.split(".")[0]:  # 1.x: 1.0 and 1.1
                 raise MapFileError(f"{self.path}: schema {schema!r} version {version!r}; this reader reads {SCHEMA} {SCHEMA_VERSION}")
             found = problems(f)
             if found:
@@ -194,12 +210,18 @@ class MotorMaps:
             self.current_density = e["current_density"][()]
             self.current_density_peak = float(e.attrs["current_density_peak"])
             self.current_density_continuous = float(e.attrs["current_density_continuous"])
-            self.envelope = {name: e[name][()] for name in ENVELOPE_FIELDS}
+            self.schema_version = version
+            env_shape = (len(e["current_density"]), len(e["speed"]))
+            self.envelope = {name: e[name][()] if name in e else np.full(env_shape, np.nan) for name in ENVELOPE_FIELDS}
             self.speed = g["speed"][()]
             self.torque = g["torque"][()]
             shape = (len(g["speed"]), len(g["torque"]))
             self.grid = {name: g[name][()] if name in g else np.full(shape, np.nan) for name in GRID_FIELDS}
             self.feasible = g["feasible"][()].astype(bool)
+            if "p_magnet" not in g:  # a 1.0 file: no magnet loss in its p_loss, i_dc and efficiency
+                self.grid["p_magnet"] = np.where(self.feasible, 0.0, np.nan)
+            self.loss_components = _strings(g["p_loss"].attrs.get("components")) if "p_loss" in g else ()
+            self.loss_components = self.loss_components or LOSS_COMPONENTS_1_0
             self.thermal = None
             if "thermal" in f:
                 t = f["thermal"]
@@ -207,7 +229,7 @@ class MotorMaps:
                     points=t["points"][()],
                     winding_K=t["winding/K"][()], winding_tau=t["winding/tau"][()],
                     magnet_K=t["magnet/K"][()], magnet_tau=t["magnet/tau"][()],
-                    attrs={k: t.attrs[k] for k in t.attrs},
+                    attrs={k: (_strings(t.attrs[k]) if k == "loss_basis" else t.attrs[k]) for k in t.attrs},
                     **{k: t[k][()] for k in ("continuous_torque_max", "continuous_torque_min", "peak_hold_time") if k in t},
                 )  # fmt: skip
 
@@ -259,8 +281,25 @@ class MotorMaps:
         return self._lookup("i_dc", speed, torque)
 
     def losses(self, speed, torque):
-        """Copper plus iron loss [W]."""
+        """Total loss [W], the file's ``p_loss`` (copper + iron + magnet in a 1.1 file; the
+        components are in ``loss_components``)."""
         return self._lookup("losses", speed, torque)
+
+    def p_magnet(self, speed, torque):
+        return self._lookup("p_magnet", speed, torque)
+
+    @property
+    def thermal_loss_basis(self) -> tuple:
+        """The loss datasets whose sum the thermal K multiplies (``/thermal`` ``loss_basis``;
+        a 1.0 file: copper + iron, what its p_loss held)."""
+        if self.thermal is None:
+            return ()
+        return tuple(self.thermal.attrs.get("loss_basis", ())) or LOSS_COMPONENTS_1_0
+
+    def thermal_loss_grid(self) -> np.ndarray:
+        """The (n_speed, n_torque) loss the thermal K multiplies [W] (NaN outside the machine)."""
+        basis = self.thermal_loss_basis or self.loss_components
+        return sum(np.where(self.feasible, self.grid[name], np.nan) for name in basis)
 
     def p_copper(self, speed, torque):
         return self._lookup("p_copper", speed, torque)
@@ -368,6 +407,7 @@ class MotorMaps:
         t_up = np.nan_to_num(self.max_torque_for_dc_current(W, U))
         t_down = np.nan_to_num(self.min_torque_for_dc_current(W, D))
         filled = {k: fill_along_torque(np.where(self.feasible, self.grid[k], np.nan)) for k in ("i_dc", "p_loss")}
+        filled["p_thermal"] = fill_along_torque(self.thermal_loss_grid())
         thermal = {}
         for part in ("winding", "magnet"):
             for q in ("K", "tau"):
@@ -376,6 +416,7 @@ class MotorMaps:
         return {
             "speed": self.speed.astype(float), "torque": self.torque.astype(float),
             "i_dc": np.nan_to_num(filled["i_dc"]), "p_loss": np.nan_to_num(filled["p_loss"]),
+            "p_thermal": np.nan_to_num(filled["p_thermal"]),  # what the K/tau tables multiply (loss_basis)
             "torque_max": np.nan_to_num(self.torque_max(self.speed)), "torque_min": np.nan_to_num(self.torque_min(self.speed)),
             "dc_levels_up": levels_up, "torque_for_dc_up": t_up, "dc_levels_down": levels_down, "torque_for_dc_down": t_down,
             "V_dc": float(self.machine["V_dc"]), "inertia": float(self.machine.get("inertia", 0.0)),

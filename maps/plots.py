@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 
 from .schema import OperatingMaps  # noqa: E402
 
-__all__ = ["fig_torque_speed", "fig_contour", "map_figures"]
+__all__ = ["fig_contour", "fig_losses", "fig_torque_speed", "map_figures"]
 
 RPM = 30 / np.pi
 
@@ -83,6 +83,32 @@ def fig_contour(mp: OperatingMaps, name: str, label: str, title: str, levels=20,
     return _png(fig)
 
 
+def fig_losses(mp: OperatingMaps) -> bytes:
+    """Total loss (``p_loss``) over (speed, torque) and a panel per component it sums
+    (copper, iron, magnet), on one colour scale, with the peak and continuous envelopes."""
+    parts = [n for n in ("p_copper", "p_iron", "p_magnet") if n in mp.grid and np.isfinite(mp.grid[n]).any()]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8.5), sharex=True, sharey=True)
+    total = mp.grid["p_loss"]
+    top = float(np.nanmax(total)) if np.isfinite(total).any() else 1.0
+    levels = np.linspace(0.0, top, 21)
+    titles = {"p_loss": "Total loss (p_loss = " + " + ".join(p.removeprefix("p_") for p in parts) + ")",
+              "p_copper": "copper", "p_iron": "iron", "p_magnet": "magnet (eddy currents)"}  # fmt: skip
+    for ax, name in zip(axes.ravel(), ["p_loss", *parts]):
+        cs = ax.contourf(mp.speed * RPM, mp.torque, mp.grid[name].T, levels=levels, cmap="magma", extend="max")
+        _envelopes(ax, mp)
+        ax.set_facecolor("0.85")
+        ax.set_title(titles[name], fontsize=10)
+    for ax in axes.ravel()[len(parts) + 1:]:
+        ax.set_visible(False)
+    for ax in axes[1]:
+        ax.set_xlabel("speed [rpm]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("shaft torque [N m]")
+    axes[0, 0].legend(loc="upper right", fontsize=7, facecolor="0.6")
+    fig.colorbar(cs, ax=axes, label="loss [W]", shrink=0.8)
+    return _png(fig)
+
+
 def map_figures(mp: OperatingMaps) -> dict[str, bytes]:
     """PNG figures by file name."""
     eff_levels = [0.5, 0.6, 0.7, 0.75, 0.8, 0.85, 0.88, 0.9, 0.92, 0.94, 0.95, 0.96, 0.97, 0.98, 0.99, 1.0]
@@ -92,5 +118,5 @@ def map_figures(mp: OperatingMaps) -> dict[str, bytes]:
         "fig_3_25_phase_current.png": fig_contour(mp, "i_phase_rms", "phase current [A rms]", "Phase current (seed Fig 3.25)"),
         "fig_3_26_dc_current.png": fig_contour(mp, "i_dc", "DC current [A], + discharging", "DC current (seed Fig 3.26)", cmap="RdBu_r"),
         "efficiency_map.png": fig_contour(mp, "efficiency", "efficiency [-]", "Efficiency", levels=eff_levels, cmap="jet"),
-        "losses_map.png": fig_contour(mp, "p_copper", "copper loss [W]", "Copper loss"),
+        "losses_map.png": fig_losses(mp),
     }

@@ -10,10 +10,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ENVELOPE_FIELDS", "GRID_FIELDS", "SCHEMA", "SCHEMA_VERSION", "OperatingMaps", "ThermalMaps", "efficiency"]
+__all__ = [
+    "ENVELOPE_FIELDS", "GRID_FIELDS", "LOSS_COMPONENTS", "LOSS_COMPONENTS_1_0", "SCHEMA", "SCHEMA_VERSION", "OperatingMaps",
+    "ThermalMaps", "efficiency",
+]  # fmt: skip
 
 SCHEMA = "pmsm-maps"
-SCHEMA_VERSION = "1.0"
+SCHEMA_VERSION = "1.1"  # 1.1: p_magnet, p_loss with its components, em torque limits, thermal loss_basis
 
 # name: (units, long name) of the (n_speed, n_torque) datasets in /grid
 GRID_FIELDS = {
@@ -27,15 +30,21 @@ GRID_FIELDS = {
     "i_dc": ("A", "DC-link current, positive when the battery discharges (ideal inverter)"),
     "p_copper": ("W", "copper (Joule) loss"),
     "p_iron": ("W", "iron loss, teeth and yoke (Bertotti)"),
-    "p_loss": ("W", "total loss of the machine (copper + iron; what the thermal model is driven by)"),
+    "p_magnet": ("W", "magnet eddy-current loss (0 where not modelled)"),
+    "p_loss": ("W", "total loss of the machine, the sum of its components (attribute components); i_dc and efficiency include it"),
     "efficiency": ("1", "mechanical/electrical when motoring, electrical/mechanical when generating"),
     "torque_em": ("N m", "electromagnetic torque (shaft torque plus iron-loss drag)"),
     "mode": ("1", "control mode: 1 MTPA, 2 on the voltage limit, 0 infeasible"),
 }
+# the loss datasets whose sum is p_loss (and what the thermal K multiplies, /thermal loss_basis)
+LOSS_COMPONENTS = ("p_copper", "p_iron", "p_magnet")
+LOSS_COMPONENTS_1_0 = ("p_copper", "p_iron")  # a 1.0 file's p_loss (it had no magnet loss)
 # name: (units, long name) of the (n_J, n_speed) datasets in /envelope
 ENVELOPE_FIELDS = {
     "torque_max": ("N m", "largest motoring shaft torque"),
     "torque_min": ("N m", "largest generating shaft torque (negative)"),
+    "torque_em_max": ("N m", "electromagnetic torque of the motoring limit (the dq model of /machine)"),
+    "torque_em_min": ("N m", "electromagnetic torque of the generating limit (negative)"),
     "power_max": ("W", "largest motoring shaft power"),
     "power_min": ("W", "largest generating shaft power (negative)"),
     "mode": ("1", "control mode of the motoring limit: 1 MTPA, 2 current+voltage, 3 MTPV, 0 none"),

@@ -101,7 +101,7 @@ def _envelope(f, out):
     shape = (jd.size, speed.size)
     t_max = _table(out, e, "torque_max", ENVELOPE_FIELDS["torque_max"][0], shape, "/envelope")
     t_min = _table(out, e, "torque_min", ENVELOPE_FIELDS["torque_min"][0], shape, "/envelope")
-    for name in ("power_max", "power_min", "mode", "mode_generating"):
+    for name in ("power_max", "power_min", "mode", "mode_generating", "torque_em_max", "torque_em_min"):
         if name in e:
             _table(out, e, name, ENVELOPE_FIELDS[name][0], shape, "/envelope")
     # (a motoring limit may dip below zero near the top speed, where the iron drag wins; it
@@ -163,11 +163,29 @@ def _grid(f, out):
             fin = d[np.isfinite(d) & feasible]
             if fin.size and (fin.min() <= 0 or fin.max() > 1):
                 out.append(f"/grid/efficiency: values outside (0, 1] at feasible points ({fin.min():.3g} ... {fin.max():.3g})")
-        if name in ("p_copper", "p_iron", "p_loss"):
+        if name in ("p_copper", "p_iron", "p_magnet", "p_loss"):
             fin = d[np.isfinite(d) & feasible]
             if fin.size and fin.min() < 0:
                 out.append(f"/grid/{name}: negative loss at feasible points (min {fin.min():.3g} W)")
+    _loss_sum(g, shape, feasible, out)
     return feasible
+
+
+def _loss_sum(g, shape, feasible, out):
+    """Schema 1.1: ``p_loss`` names the datasets it sums (attribute ``components``) and is their sum."""
+    if "p_loss" not in g or "components" not in g["p_loss"].attrs:
+        return
+    names = [c.decode() if isinstance(c, bytes) else str(c) for c in np.atleast_1d(g["p_loss"].attrs["components"])]
+    missing = [c for c in names if c not in g or g[c].shape != shape]
+    if missing:
+        out.append(f"/grid/p_loss: components {', '.join(missing)} missing or not of the grid's shape")
+        return
+    total = np.asarray(g["p_loss"][()], float)
+    parts = sum(np.asarray(g[c][()], float) for c in names)
+    ok = feasible & np.isfinite(total) & np.isfinite(parts)
+    off = ok & (np.abs(total - parts) > 1e-9 * np.maximum(np.abs(total), 1.0))  # rounding of a sum: 1e-9 W or relative
+    if off.any():
+        out.append(f"/grid/p_loss: not the sum of its components ({', '.join(names)}) at {int(off.sum())} feasible points")
 
 
 def _thermal(f, out, feasible):

@@ -8,6 +8,8 @@ generating torque envelopes. All points are solved in two mapped CasADi calls.
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 from maps.schema import OperatingMaps, efficiency
@@ -25,6 +27,7 @@ def build_maps(
     n_speed: int = 201,
     n_torque: int = 201,
     machine_attrs: dict | None = None,
+    magnet_loss: Callable | None = None,
 ) -> OperatingMaps:
     """Maps of ``machine`` on a grid of ``n_speed`` speeds from 0 to ``machine.speed_max``
     and ``n_torque`` shaft torques spanning the peak envelope.
@@ -34,6 +37,14 @@ def build_maps(
     current_densities : sequence of float
         rms current densities [A/m^2] of the envelopes; the peak ``machine.current_density_max``
         and ``current_density_continuous`` are always included.
+    magnet_loss : callable, optional
+        ``magnet_loss(speed, current_peak)`` [W] on (n_speed, n_torque) arrays: the magnet
+        eddy-current loss of the operating points (``motor_design.parameters.magnet_eddy_loss``).
+        It is drawn from the DC link beside copper and iron (the dq point is unchanged), so
+        it enters ``p_loss``, ``i_dc`` and the efficiency. None: not modelled (zero).
+
+    The losses are exact components of the electrical power: ``P_el = T w + p_loss`` at every
+    feasible point, with the shaft torque T of the solved point (T_em - P_fe / w).
     """
     J_peak = machine.current_density_max
     J_list = np.unique(np.r_[np.asarray(current_densities, float), J_peak, current_density_continuous])
@@ -56,8 +67,12 @@ def build_maps(
     ok = op.feasible
     nan = np.where(ok, 1.0, np.nan)
     current = op.current
-    p_el = op.electrical_power()  # = T w + P_cu + P_fe by the dq power balance
+    p_dq = op.electrical_power()  # = T_em w + P_cu by the dq power balance (the iron drag is in T_em)
     p_copper = 1.5 * machine.R_s * current**2  # amplitude-invariant frame: 3/2 R |i|^2
+    p_magnet = np.zeros_like(W) if magnet_loss is None else np.asarray(magnet_loss(W, np.where(ok, current, 0.0)), float)
+    p_loss = p_copper + op.p_iron + p_magnet
+    p_el = p_dq + p_magnet
+    p_shaft = p_el - p_loss  # the solved point's shaft power, (T_em - P_fe / w) w
     grid = {
         "i_d": op.i_d * nan,
         "i_q": op.i_q * nan,
@@ -68,15 +83,18 @@ def build_maps(
         "v_q": op.v_q * nan,
         "i_dc": p_el / dc_voltage * nan,  # eq 3.91, ideal inverter
         "p_copper": p_copper * nan,
+        "p_magnet": p_magnet * nan,
         "p_iron": op.p_iron * nan,
-        "p_loss": (p_copper + op.p_iron) * nan,
-        "efficiency": efficiency(T * W, p_el) * nan,
+        "p_loss": p_loss * nan,
+        "efficiency": efficiency(p_shaft, p_el) * nan,
         "torque_em": op.torque_em * nan,
         "mode": op.mode.astype(np.int8),
     }
     env = {
         "torque_max": np.where(mot.mode > 0, mot.torque, np.nan),
         "torque_min": np.where(gen.mode > 0, gen.torque, np.nan),
+        "torque_em_max": np.where(mot.mode > 0, mot.torque_em, np.nan),
+        "torque_em_min": np.where(gen.mode > 0, gen.torque_em, np.nan),
         "power_max": np.where(mot.mode > 0, mot.power, np.nan),
         "power_min": np.where(gen.mode > 0, gen.power, np.nan),
         "mode": mot.mode.astype(np.int8),

@@ -60,6 +60,8 @@ __all__ = [
     "base_speed",
     "turns_for_base_speed",
     "optimise_magnet_length",
+    "magnet_eddy_loss",
+    "rectangle_factor",
 ]
 
 
@@ -321,27 +323,49 @@ def optimise_magnet_length(inp: SizingInputs, geom: Geometry, layout: WindingLay
     return new, machine_geometry(new, geom.R_ro, geom.L, stator=geom)
 
 
+def rectangle_factor(ratio: float, terms: int = 50) -> float:
+    """k(r) of :func:`magnet_eddy_loss`: the resistance-limited eddy loss of a rectangular piece
+    of aspect ratio r = long / short side >= 1 over that of a strip as wide and infinitely
+    long (the torsion constant of the rectangle over a^3 c / 3)."""
+    r = float(ratio)
+    if not r >= 1.0:
+        raise ValueError(f"rectangle_factor: ratio {ratio!r}: the long side over the short one, >= 1")
+    n = np.arange(1, 2 * terms, 2, dtype=float)
+    return float(1.0 - 192.0 / np.pi**5 / r * np.sum(np.tanh(n * np.pi * r / 2) / n**5))
+
+
 def magnet_eddy_loss(geom: Geometry, layout: WindingLayout, turns_series: float, resistivity: float,
-                     recoil_permeability: float, speed, current, harmonics: int = 30):  # fmt: skip
+                     recoil_permeability: float, speed, current, harmonics: int = 30,
+                     segments_circumferential: int = 1, segments_axial: int = 1):  # fmt: skip
     """Magnet eddy loss [W] at ``speed`` [rad/s] and peak ``current`` [A] from the stator MMF
-    space harmonics: a rough estimate for unsegmented magnets.
+    space harmonics: a rough estimate, an upper one (the eddy currents' reaction on the gap
+    field is neglected but for the skin effect).
 
     Each harmonic of nu pole pairs has the amplitude B_nu = mu_0 (3/2)(4/pi) k_w,nu N_ph i /
     (2 nu g_e) per peak ampere; it turns forward or backward (from the phase sequence of its
-    EMFs) and the rotor sees it at |p -/+ nu| w_m. In a magnet of width b = alpha_m tau_p
-    (less if the harmonic's half wavelength is shorter) the classical loss density is
-    sigma w^2 B^2 b^2 / 24 (thin-plate formula) times the skin-effect factor
-    F(x) = (3/x)(sinh x - sin x)/(cosh x - cos x), x = b / delta (Lammeraner and Stafl, "Eddy
-    Currents", 1964), with the skin
-    depth at each slip frequency; an upper estimate, the eddy currents' reaction on the gap
-    field being neglected otherwise.
+    EMFs) and the rotor sees it at |p -/+ nu| w_m. Each magnet is cut into
+    ``segments_circumferential`` pieces across its width b = alpha_m tau_p and
+    ``segments_axial`` along the stack L; in a piece of width w (the piece's width, or the
+    harmonic's half wavelength if shorter) and length l the resistance-limited loss density of
+    a uniform alternating normal field is sigma w_s^2 B^2 a^2 / 24 k(c / a), a = min(w, l),
+    c = max(w, l), with the rectangle's factor
+
+        k(r) = 1 - (192 / pi^5) (1 / r) sum over odd n of tanh(n pi r / 2) / n^5
+
+    (the eddy-current stream function is Prandtl's torsion function of the piece: k is the
+    rectangle's torsion constant over the thin strip's a^3 c / 3; k(inf) = 1, k(1) = 0.422),
+    times the skin-effect factor F(x) = (3/x)(sinh x - sin x)/(cosh x - cos x), x = a / delta
+    (Lammeraner and Stafl, "Eddy Currents", 1964), with the skin depth at each slip
+    frequency. Cutting a wide magnet into n pieces divides the loss by about n^2 (Ishak, Zhu
+    and Howe, IEEE Trans. Magn. 41(9), 2005, on segmented magnets of fractional-slot machines).
     """
     speed, current = np.broadcast_arrays(np.asarray(speed, float), np.asarray(current, float))
     p = layout.pole_pairs
     g_e = effective_gap(geom, recoil_permeability)
     theta = 2 * np.pi * np.arange(layout.slots) / layout.slots
     c = layout.slot_conductors()
-    b = geom.alpha_m * geom.theta_p * geom.R_ro
+    b = geom.alpha_m * geom.theta_p * geom.R_ro / segments_circumferential
+    l_piece = geom.L / segments_axial
     volume = geom.alpha_m * np.pi * (geom.R_ro**2 - (geom.R_ro - geom.l_m) ** 2) * geom.L
     sigma = 1 / resistivity
     total = np.zeros(speed.shape)
@@ -361,9 +385,10 @@ def magnet_eddy_loss(geom: Geometry, layout: WindingLayout, turns_series: float,
         kw = float(layout.winding_factor(nu))
         B = MU_0 * 1.5 * 4 / np.pi * kw * turns_series * current / (2 * nu * g_e)
         b_eff = min(b, np.pi * geom.R_ro / nu)
+        a, c_long = min(b_eff, l_piece), max(b_eff, l_piece)
         w = slip * speed
         delta = np.sqrt(2 * resistivity / (np.maximum(w, 1e-9) * MU_0 * recoil_permeability))
-        x = np.minimum(b_eff / delta, 50.0)
+        x = np.minimum(a / delta, 50.0)
         F = np.where(x < 1e-3, 1.0, 3 / np.maximum(x, 1e-3) * (np.sinh(x) - np.sin(x)) / (np.cosh(x) - np.cos(x) + 1e-300))
-        total += volume * sigma * w**2 * B**2 * b_eff**2 / 24 * F
+        total += volume * sigma * w**2 * B**2 * a**2 / 24 * rectangle_factor(c_long / a) * F
     return total

@@ -21,7 +21,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from maps.schema import OperatingMaps
+from maps.schema import LOSS_COMPONENTS, OperatingMaps
 from thermal.network import CoolingData, MachineThermalData, build_network
 from thermal.ratings import DemagCheck, demagnetization_check
 from thermal.stage import ThermalResult, run_thermal
@@ -354,16 +354,34 @@ def machine_stage_from_params(spec: MachineSpec) -> MachineStage:
     return MachineStage(dq_machine_from_params(spec), MappingProxyType(attrs))
 
 
-def maps_stage(spec: Spec | MachineSpec, mach: MachineStage) -> MapsStage:
-    """Seed 3.5.2, 3.5.4: torque envelopes and maps over (speed, signed torque)."""
+def _magnet_loss_model(spec: Spec, win: WindingStage):
+    """The magnet eddy-current loss (W over (speed, peak current) arrays) the spec selects, or
+    None when it is not modelled."""
+    if spec.cooling.magnet_loss_model != "harmonic_estimate":
+        return None
+    g, e, mag = win.geometry, win.parameters, win.inputs.magnet
+
+    def loss(speed, current):
+        return magnet_eddy_loss(g, win.layout, e.turns_series, mag.resistivity, mag.recoil_permeability, speed, current,
+                                segments_circumferential=spec.motor.magnet_segments_circumferential,
+                                segments_axial=spec.motor.magnet_segments_axial)  # fmt: skip
+
+    return loss
+
+
+def maps_stage(spec: Spec | MachineSpec, mach: MachineStage, win: WindingStage | None = None) -> MapsStage:
+    """Seed 3.5.2, 3.5.4: torque envelopes and maps over (speed, signed torque), every loss
+    (copper, iron and, for a designed machine whose spec models it, magnet) in ``p_loss``."""
     m = mach.machine
     if isinstance(spec, MachineSpec):
         j_cont = spec.machine.current_density_peak * spec.machine.current_rms_continuous_A / spec.machine.current_rms_peak_A
+        magnet = None
     else:
         j_cont = spec.motor.current_density_continuous
+        magnet = _magnet_loss_model(spec, win)
     return MapsStage(build_maps(
         m, spec.supply.dc_voltage, spec.maps.current_density_list(m.current_density_max), j_cont,
-        n_speed=spec.maps.n_speed, n_torque=spec.maps.n_torque, machine_attrs=dict(mach.attrs),
+        n_speed=spec.maps.n_speed, n_torque=spec.maps.n_torque, machine_attrs=dict(mach.attrs), magnet_loss=magnet,
     ))  # fmt: skip
 
 
@@ -372,18 +390,12 @@ def thermal_stage(spec: Spec, win: WindingStage, geo: GeometryStage, mach: Machi
     checks. Reads the maps stage's maps and writes nothing into them."""
     sp, m, mp, g, e, c = spec, mach.machine, maps.maps, win.geometry, win.parameters, spec.cooling
     net = build_network(_thermal_data(sp, g, e, geo.mesh, m), cooling_data(sp))
-    W, _ = np.meshgrid(mp.speed, mp.torque, indexing="ij")
-    if c.magnet_loss_model == "harmonic_estimate":
-        mag = win.inputs.magnet
-        current = np.nan_to_num(mp.grid["i_phase_peak"])
-        p_mag = magnet_eddy_loss(g, win.layout, e.turns_series, mag.resistivity, mag.recoil_permeability, W, current)
-    else:
-        p_mag = np.zeros_like(W)
+    p_mag = np.nan_to_num(mp.grid["p_magnet"])  # the maps stage's magnet loss (zero where not modelled)
     bt, by = m.mass_teeth * m.B_teeth**2, m.mass_yoke * m.B_yoke**2
     f_t, ref_C = bt / (bt + by), maps_copper_temperature(sp, e)
     attrs = dict(coolant_inlet=c.coolant_inlet_C, coolant_flow=c.coolant_flow * 60e3, ambient_air=c.ambient_air_C,
                  coolant_inlet_units="degC", coolant_flow_units="l/min", magnet_loss_model=c.magnet_loss_model,
-                 K_reference="total loss of the map (copper at the map's reference temperature + iron + magnet)")  # fmt: skip
+                 loss_basis=np.array(LOSS_COMPONENTS, dtype=object))  # K multiplies p_copper + p_iron + p_magnet = p_loss  # fmt: skip
     th = run_thermal(net, mp, p_mag, f_t, ref_C, c.winding_limit_C, c.magnet_limit_C, attrs, start_C=c.start_temperature_C)
     demag, labels = _demagnetization(spec, win, m, mp)
     return ThermalStage(th, np.where(mp.feasible, p_mag, np.nan), f_t, ref_C, demag, labels)
@@ -412,7 +424,7 @@ def maps_for_file(maps: MapsStage, thermal: ThermalStage | None) -> OperatingMap
     mp = maps.maps
     if thermal is None:
         return mp
-    return replace(mp, grid={**mp.grid, "p_magnet": thermal.p_magnet}, thermal=thermal.thermal.maps)
+    return replace(mp, thermal=thermal.thermal.maps)
 
 
 # --------------------------------------------------------------------------- the orchestrator
@@ -438,7 +450,7 @@ def _design_stages(spec: Spec, progress):
     yield "geometry", {"geometry": geo}
     mach = machine_stage(spec, req, win, geo)
     progress("maps")
-    mp = maps_stage(spec, mach)
+    mp = maps_stage(spec, mach, win)
     yield "maps", {"machine": mach, "maps": mp}
     progress("thermal")
     yield "thermal", {"thermal": thermal_stage(spec, win, geo, mach, mp)}

@@ -520,7 +520,11 @@ def _thermal_section(res) -> list[str]:
               f"coolant {sp.cooling.coolant_inlet_C:g} degC at {sp.cooling.coolant_flow * 60e3:g} l/min "
               f"(water-side h = {net.details['h_water']:.0f} W/(m^2 K), Re = {net.details['Re_water']:.0f}), "
               f"air {sp.cooling.ambient_air_C:g} degC; equivalent slot conductivity {net.details['k_winding_equivalent']:.2f} W/(m K). "
-              f"Magnet loss model: {sp.cooling.magnet_loss_model}.", ""]  # fmt: skip
+              f"Magnet loss model: {sp.cooling.magnet_loss_model}"
+              + (f", magnets cut into {sp.motor.magnet_segments_circumferential} x {sp.motor.magnet_segments_axial} pieces per pole "
+                 f"(across the pole x along the stack); the loss is in the map file's p_loss, DC current and efficiency "
+                 f"(schema 1.1), the seed counts none" if sp.cooling.magnet_loss_model != "none" else "")
+              + ".", ""]  # fmt: skip
     for pt in ref.points:
         r = pt.response
         lines += [f"- {pt.label}: {r.torque:.1f} N m at {r.speed * RPM:.0f} rpm, losses {r.loss:.0f} W "

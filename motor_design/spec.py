@@ -177,6 +177,12 @@ class MotorSpec(_Model):
     rotor_to_stator_radius_ratio: float = Field(gt=0, lt=1, description="R_ro / R_so.")
     air_gap: Millimetre = Field(alias="air_gap_mm", gt=0, le=20)
     magnet_fraction: float = Field(gt=0, lt=1, description="alpha_m = tau_m / tau_p.")
+    magnet_segments_circumferential: int = Field(
+        1, ge=1, le=64, description="Pieces each pole's magnet is cut into across its width (magnet eddy loss)."
+    )
+    magnet_segments_axial: int = Field(
+        1, ge=1, le=500, description="Pieces each magnet is cut into along the stack (magnet eddy loss)."
+    )
     packing_factor: float = Field(
         gt=0, lt=1, description="Conductor packing factor k_cp."
     )

@@ -162,18 +162,46 @@ def cap_sweep(plant, vehicle_spec):
     return capacity_sweep(vehicle_spec, plant, strings=[1, 2, 4, 6, 8, 10], progress=False)
 
 
-def test_recovered_energy_saturates_and_the_saturation_grows_with_severity(cap_sweep):
-    """Seed Figs 4.6-4.7: the recovered energy rises with capacity and saturates, and the
-    capacity where it saturates grows NEDC < FTP-75 < WLTC < Artemis."""
-    r = cap_sweep.recovered
-    assert np.all(np.diff(r, axis=1) > -0.01 * r[:, -1:])
-    gains = np.diff(r, axis=1) / np.diff(cap_sweep.capacity_Ah)
-    assert np.all(gains[:, -1] < 0.2 * gains[:, 0])
-    sat = saturation_capacity(cap_sweep)
-    assert np.all(np.diff(sat) > 0), sat
-    # the chained runs are charge-sustaining: the last cycle's SoC change is small
-    assert np.all(np.abs(cap_sweep.delta_soc) < 0.01)
-    assert np.all(cap_sweep.reduction > 0)
+@pytest.fixture(scope="module")
+def cap_sweep_cool(plant, vehicle_spec):
+    """The same sweep with the motor-temperature derating moved out of reach."""
+    off = vehicle_spec.model_copy(update={"ems": vehicle_spec.ems.model_copy(update={"motor_temperature": (300.0, 320.0)})})
+    return capacity_sweep(off, build_plant(off), strings=[1, 2, 4, 6, 8, 10], progress=False)
+
+
+def test_recovered_energy_saturates_and_the_saturation_grows_with_severity(cap_sweep, cap_sweep_cool):
+    """Seed Figs 4.6-4.7: the recovered energy rises with capacity and saturates; the seed's
+    explanation of the saturation is the e-powertrain's limits, temperatures among them.
+
+    Without the motor-temperature derating the capacity where it saturates grows with the
+    cycle's severity, NEDC < FTP-75 < WLTC < Artemis (the order of Fig 4.7). With the seed's
+    derating (110-130 degC, 4.3.1) and the winding rise the thermal K was identified for (the
+    map file's loss basis, issue 12), three chained WLTC and Artemis cycles heat the winding
+    into it: they recover at least 10 % less at the largest pack and saturate earlier, while
+    the NEDC, which stays cool, is unchanged (to 1e-3). (Before the fix the car fed K copper and iron
+    only, the winding rise was 30-40 % low, the derating never acted and the order held with
+    it too: the order with the derating was an artefact of that bug.)"""
+    for cs, drift in ((cap_sweep, 0.03), (cap_sweep_cool, 0.01)):
+        r = cs.recovered
+        assert np.all(np.diff(r, axis=1) > -0.01 * r[:, -1:])
+        gains = np.diff(r, axis=1) / np.diff(cs.capacity_Ah)
+        assert np.all(gains[:, -1] < 0.2 * gains[:, 0])
+        # the chained runs are charge-sustaining: the last cycle's SoC change is small (1 %;
+        # with the derating acting, 3 %: the winding still warms from the second cycle to the
+        # third, so the third is not yet the periodic state: Artemis at 8.8 Ah, -2.7 %)
+        assert np.all(np.abs(cs.delta_soc) < drift), cs.delta_soc
+        assert np.all(cs.reduction > 0)
+    assert cap_sweep.cycles == ("nedc", "ftp75", "wltc_class3b", "artemis")
+    sat_cool = saturation_capacity(cap_sweep_cool)
+    assert np.all(np.diff(sat_cool) > 0), sat_cool
+    hot = np.array([c in ("wltc_class3b", "artemis") for c in cap_sweep.cycles])
+    ratio = cap_sweep.recovered[:, -1] / cap_sweep_cool.recovered[:, -1]
+    assert np.all(ratio[hot] < 0.9), ratio
+    assert ratio[0] == pytest.approx(1.0, abs=1e-3)  # NEDC: the winding touches 110 degC at most (4e-7)
+    assert np.all(saturation_capacity(cap_sweep)[hot] < sat_cool[hot]), (saturation_capacity(cap_sweep), sat_cool, cap_sweep.winding_end_C)
+    # the derating acts on the hot cycles: their winding ends the chain near or in its band
+    assert np.all(np.nanmax(cap_sweep.winding_end_C[hot], axis=1) > 100.0)
+    assert np.nanmax(cap_sweep.winding_end_C[0]) < 110.0
 
 
 def test_soc_correction_follows_the_soc_change(cap_sweep, plant, vehicle_spec):
@@ -260,3 +288,29 @@ def test_electric_cruise_torque_is_the_road_load_through_the_rear_path(plant, ve
     np.testing.assert_allclose(res.trace["p4_torque"][0][1:], expected, rtol=1e-9)
     e = res.energy
     assert e["rear_path_loss"][0] == pytest.approx((1 - ax.efficiency) * e["p4_mech"][0], rel=1e-9)
+
+
+def test_regression_winding_rise_is_fed_every_loss(plant, vehicle_spec):
+    """The thermal K of the map file is per watt of copper + iron + magnet loss (its
+    ``loss_basis``); the car fed it copper + iron only, 30-40 % low on the seed machine. In a
+    steady electric cruise the rise must follow K P (1 - exp(-t / tau)) with P the file's total
+    loss at the operating point (first order from zero, seed eq 3.95; K, tau and P read from
+    the map file by the reader, not by the kernel). 0.5 %: the kernel interpolates K, tau and
+    P on the same grid the reader does, the small rest is the driver's speed ripple."""
+    from maps.io import read_map_file
+
+    mm = read_map_file(vehicle_spec.rear_axle.motor_map)
+    v, T_end, dt = 30 / 3.6, 900.0, 0.5
+    ref = np.full(int(T_end / dt) + 1, v)
+    cfg = build_configs(vehicle_spec, 1, strategy="simple_hybrid", max_electric_speed=200 / 3.6, n_parallel=100.0, soc0=0.6)
+    res = simulate(plant, cfg, ref, dt=dt, record=True)
+    mode = res.trace["mode"][0]
+    assert np.all(mode == MODE_ELECTRIC)  # the P4 alone drives the whole run
+    w = float(np.median(res.trace["p4_speed"][0]))
+    t = float(np.median(res.trace["p4_torque"][0]))
+    assert np.ptp(res.trace["p4_torque"][0][10:]) < 1e-3 * abs(t)
+    K, tau = (float(x) for x in mm.thermal_K_tau("winding", w, t))
+    P = float(mm.losses(w, t))
+    assert float(mm.p_magnet(w, t)) > 0.03 * P  # the magnet loss is 5 % of the total at this point
+    expected = K * P * (1 - np.exp(-T_end / tau))
+    assert res.final["winding_rise"][0] == pytest.approx(expected, rel=5e-3)

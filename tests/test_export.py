@@ -100,7 +100,10 @@ def test_fastsim_loads_and_runs_a_cycle(source, tmp_path):
     p_out = df["veh.pt_type.BEV.em.history.pwr_out_req_watts"].to_numpy()
     assert p_out.max() <= em.to_dict()["pwr_out_max_watts"] * (1 + 1e-6)
     eff = df["veh.pt_type.BEV.em.history.eff"].to_numpy()
-    assert np.nanmax(eff) <= 1.0 and np.nanmax(eff) > 0.9
+    # FASTSim runs on the exported curve: never above it, and it reaches its upper part (the
+    # seed machine's curve is low at high power: the magnet loss at high speed, schema 1.1)
+    curve = np.array(em.to_dict()["eff_interp_achieved"]["data"]["values"]["data"])
+    assert np.nanmax(eff) <= curve.max() * (1 + 1e-9) and np.nanmax(eff) > 0.9 * curve.max()
 
 
 def _write(p: Path, text: str) -> Path:

@@ -30,12 +30,16 @@ def _mesh(maps):
 
 
 def test_power_balance_at_every_feasible_point(maps):
-    """V_DC i_dc = P_mech + P_copper + P_iron to 1e-9 (relative to the largest term)."""
+    """V_DC i_dc = P_mech + P_copper + P_iron + P_magnet to 1e-9 (relative to the largest
+    term), and p_loss is exactly the sum of its components (schema 1.1)."""
     W, T = _mesh(maps)
     g, f = maps.grid, maps.feasible
+    losses = g["p_copper"] + g["p_iron"] + g["p_magnet"]
+    assert np.nanmax(g["p_magnet"]) > 0  # the seed example models the magnet loss
+    np.testing.assert_allclose(g["p_loss"][f], losses[f], rtol=1e-12)
     lhs = maps.machine["V_dc"] * g["i_dc"]
-    rhs = T * W + g["p_copper"] + g["p_iron"]
-    scale = np.maximum.reduce([abs(lhs), abs(T * W), g["p_copper"] + g["p_iron"]])
+    rhs = T * W + losses
+    scale = np.maximum.reduce([abs(lhs), abs(T * W), losses])
     assert f.sum() > 0.3 * f.size
     assert np.all(np.abs(lhs - rhs)[f] <= 1e-9 * scale[f])
     assert np.all(np.isnan(g["i_dc"][~f]))
@@ -89,7 +93,7 @@ def test_round_trip(map_path, maps):
 
 def test_opens_with_h5py_alone(map_path):
     with h5py.File(map_path, "r") as f:
-        assert f.attrs["schema"] == "pmsm-maps" and f.attrs["schema_version"] == "1.0"
+        assert f.attrs["schema"] == "pmsm-maps" and f.attrs["schema_version"] == "1.1"
         assert "spec_yaml" in f.attrs and len(f.attrs["spec_sha256"]) == 64
         for name in ("created", "generator"):
             assert f.attrs[name]
@@ -146,16 +150,23 @@ def test_reader_interpolates_the_grid(map_path, maps):
 def test_inverse_dc_current_map(map_path):
     """max_torque_for_dc_current is the inverse of i_dc along torque (seed 4.3.1): the DC
     current at the returned torque equals the limit where the limit binds (1 %: two linear
-    interpolations on a 201 x 257 table)."""
+    interpolations on a 201 x 257 table); where even zero torque draws more than the limit
+    (the no-load loss at high speed, magnet loss included) no torque meets it: 0."""
     r = read_map_file(map_path)
     speed = np.linspace(50, 0.9 * r.speed[-1], 30)
     for lim in (50.0, 200.0, 400.0):
         t = r.max_torque_for_dc_current(speed, lim)
-        binds = r.i_dc(speed, r.torque_max(speed) * (1 - 1e-9)) > lim * 1.01
+        # (a no-load current within 1 % of the limit is a tie: the inverse is two linear
+        # interpolations, 1 %; the seed machine's no-load current at 838 rad/s is 50.2 A)
+        unreachable = r.i_dc(speed, 0.0) > lim * 1.01
+        np.testing.assert_array_equal(t[unreachable], 0.0)
+        unreachable = r.i_dc(speed, 0.0) > lim
+        binds = (r.i_dc(speed, r.torque_max(speed) * (1 - 1e-9)) > lim * 1.01) & ~unreachable
         assert binds.any()
-        np.testing.assert_allclose(t[~binds], r.torque_max(speed[~binds]), rtol=2e-2)
+        free = ~binds & ~unreachable
+        np.testing.assert_allclose(t[free], r.torque_max(speed[free]), rtol=2e-2)
         np.testing.assert_allclose(r.i_dc(speed[binds], t[binds]), lim, rtol=0.01)
-        assert np.all(r.i_dc(speed, t) <= lim * 1.01)
+        assert np.all(r.i_dc(speed[~unreachable], t[~unreachable]) <= lim * 1.01)
     t = r.min_torque_for_dc_current(speed, -200.0)
     binds = r.i_dc(speed, r.torque_min(speed) * (1 - 1e-9)) < -200.0 * 1.01
     np.testing.assert_allclose(r.i_dc(speed[binds], t[binds]), -200.0, rtol=0.01)
@@ -361,5 +372,90 @@ def test_inverse_dc_current_map_against_brute_force(map_path):
             assert not bad.any(), (speed, sign, lim[bad], t[bad], line[bad], bf[bad])
             d = levels[1] - levels[0]
             tight, loose = _first_crossing(r, speed, lim - sign * d, sign), _first_crossing(r, speed, lim + sign * d, sign)
-            bad = (sign * t < sign * tight - 1e-6) | (sign * t > sign * loose + 1e-6)
+            # beyond the row's last feasible grid torque, up to the envelope, the table is
+            # extrapolated along torque (fill_along_torque): a bound there is as good as the
+            # map's torque step (the seed machine braking at 1232 rad/s: -29.6 N m the last grid
+            # point, -30.2 the envelope; the inverse gives -29.75 at -600 A)
+            row = r.torque[r.feasible[np.argmin(np.abs(r.speed - speed))]]
+            edge = row.max() if sign > 0 else row.min()
+            inside = sign * tight <= sign * edge
+            bad = inside & ((sign * t < sign * tight - 1e-6) | (sign * t > sign * loose + 1e-6))
             assert not bad.any(), (speed, sign, lim[bad], t[bad], tight[bad], loose[bad])
+
+
+def test_regression_magnet_loss_is_in_the_file_and_the_dc_current(seed_map_path, maps):
+    """Schema 1.0 files had no magnet loss: the thermal K was identified per watt of copper +
+    iron + magnet but the car fed it copper + iron (about 40 % low at the median point), and
+    i_dc and the efficiency left it out. At 2555 rpm and 36 N m the total is about 385 W,
+    not the 361 W of copper and iron alone (the segmented magnets' 24 W of the shipped spec;
+    one block per pole: 85 W)."""
+    mm = read_map_file(seed_map_path)
+    assert mm.schema_version == "1.1"
+    assert mm.loss_components == ("p_copper", "p_iron", "p_magnet")
+    assert mm.thermal_loss_basis == ("p_copper", "p_iron", "p_magnet")
+    w, t = 2555 * np.pi / 30, 36.0
+    parts = [float(getattr(mm, k)(w, t)) for k in ("p_copper", "p_iron", "p_magnet")]
+    assert parts[2] > 10.0
+    assert float(mm.losses(w, t)) == pytest.approx(sum(parts), rel=1e-9)
+    # the DC power is the shaft power plus every loss (bilinear interpolation of a smooth map: 0.5 %)
+    assert float(mm.i_dc(w, t)) * mm.machine["V_dc"] == pytest.approx(w * t + sum(parts), rel=5e-3)
+    # what the car's thermal model multiplies K by is that total
+    tables = mm.lookup_tables()
+    k = int(np.argmin(np.abs(mm.speed - w)))
+    row = np.where(mm.feasible[k], mm.grid["p_copper"][k] + mm.grid["p_iron"][k] + mm.grid["p_magnet"][k], np.nan)
+    np.testing.assert_allclose(tables["p_thermal"][k][mm.feasible[k]], row[mm.feasible[k]], rtol=1e-12)
+
+
+def test_electromagnetic_envelope_is_shaft_torque_plus_iron_drag(maps):
+    """/envelope/torque_em_max (1.1) can be checked from /machine alone: at every speed below
+    base speed the peak row's T_em is 3/2 p psi_m i_max for this SPM (L_d = L_q), and the shaft
+    torque is T_em less the iron drag (0 at standstill)."""
+    m = maps.machine
+    kp = maps.envelope_row(maps.current_density_peak)
+    t_em = maps.envelope["torque_em_max"][kp]
+    assert m["L_d"] == pytest.approx(m["L_q"], rel=1e-12)
+    assert t_em[0] == pytest.approx(1.5 * m["pole_pairs"] * m["psi_m"] * m["I_peak_max"], rel=1e-6)
+    assert maps.envelope["torque_max"][kp][0] == pytest.approx(t_em[0], rel=1e-9)
+    ok = np.isfinite(t_em)
+    assert np.all(maps.envelope["torque_max"][kp][ok] <= t_em[ok] + 1e-9)
+    # generating, the drag adds to the braking: the shaft torque is the more negative
+    ok = np.isfinite(maps.envelope["torque_em_min"][kp])
+    assert np.all(maps.envelope["torque_min"][kp][ok] <= maps.envelope["torque_em_min"][kp][ok] + 1e-9)
+
+
+def test_a_schema_1_0_file_stays_readable(seed_map_path, tmp_path):
+    """A 1.0 file (no p_magnet, no em limits, no loss_basis) reads with zero magnet loss and
+    the thermal basis of what its p_loss held, copper + iron."""
+    import shutil
+
+    import h5py
+
+    old = tmp_path / "old.h5"
+    shutil.copy(seed_map_path, old)
+    with h5py.File(old, "r+") as f:
+        f.attrs["schema_version"] = "1.0"
+        del f["grid/p_magnet"], f["envelope/torque_em_max"], f["envelope/torque_em_min"]
+        del f["grid/p_loss"].attrs["components"], f["thermal"].attrs["loss_basis"]
+    mm = read_map_file(old)
+    assert mm.loss_components == ("p_copper", "p_iron") and mm.thermal_loss_basis == ("p_copper", "p_iron")
+    assert np.all(mm.grid["p_magnet"][mm.feasible] == 0.0)
+    assert np.all(np.isnan(mm.envelope["torque_em_max"]))
+    w, t = 2555 * np.pi / 30, 36.0
+    assert float(mm.lookup_tables()["p_thermal"][50, 120]) == pytest.approx(
+        float(mm.grid["p_copper"][50, 120] + mm.grid["p_iron"][50, 120]), rel=1e-12)  # fmt: skip
+    assert np.isfinite(mm.i_dc(w, t))
+
+
+def test_regression_efficiency_of_a_lossless_machine_is_one():
+    """The efficiency divided by the requested torque rather than the solved one, so a
+    lossless machine showed values slightly above 1. Now it is the solved point's shaft power
+    over the electrical power: exactly 1 with R_s = 0 and no iron."""
+    from motor_design.field_weakening import DQMachine
+    from motor_design.operating_maps import build_maps
+
+    m = DQMachine(pole_pairs=2, R_s=0.0, L_d=30e-6, L_q=30e-6, psi_m=0.012, V_max=19.6, i_max=400.0,
+                  current_density_max=20e6, speed_max=1500.0)  # fmt: skip
+    mp = build_maps(m, 48.0, [10e6], 10e6, n_speed=41, n_torque=41)
+    eta = mp.grid["efficiency"][np.isfinite(mp.grid["efficiency"])]
+    assert eta.size > 100
+    assert np.all(eta <= 1.0) and np.all(eta >= 1.0 - 1e-12)

@@ -176,3 +176,50 @@ def test_parallel_paths_scale_like_fewer_turns(seed_spec, table_3_14):
     )  # fmt: skip
     for name in ("psi_m", "L_d", "R_s", "i_max", "base_speed", "turns_series"):
         assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-12)
+
+
+@pytest.mark.parametrize("ratio, beta", [(1.0, 0.141), (1.5, 0.196), (2.0, 0.229), (3.0, 0.263), (4.0, 0.281), (5.0, 0.291), (10.0, 0.312)])
+def test_rectangle_factor_is_the_torsion_constant_ratio(ratio, beta):
+    """The eddy stream function of a rectangular magnet piece in a uniform normal field is
+    Prandtl's torsion function, so its loss over the infinite strip's is the torsion constant
+    beta a^3 c over a^3 c / 3. beta from Timoshenko and Goodier, Theory of Elasticity (1951),
+    table of the torsion of rectangular bars (three digits: tolerance 0.002 / beta)."""
+    from motor_design.parameters import rectangle_factor
+
+    assert rectangle_factor(ratio) == pytest.approx(3 * beta, abs=3 * 0.0006)
+    with pytest.raises(ValueError, match="long side"):
+        rectangle_factor(0.5)
+
+
+@pytest.fixture(scope="module")
+def seed_winding(seed_result):
+    w = seed_result.stage_results["winding"]
+    return w.geometry, w.layout, w.parameters, w.inputs.magnet
+
+
+def test_cutting_the_magnets_divides_the_loss_as_the_piece_formula_says(seed_winding):
+    """At low speed (piece much narrower than the skin depth: F = 1) halving every piece's width
+    divides each harmonic's loss by 4 times the ratio of the rectangle factors, while no
+    harmonic's half wavelength is narrower than the pieces; cutting along the stack changes only
+    the factor. Checked on the seed machine's winding at 100 rad/s against the formula's
+    scaling, not its code: a uniform 1/n^2 below both limits."""
+    from motor_design.parameters import magnet_eddy_loss, rectangle_factor
+
+    g, layout, e, mag = seed_winding
+    args = (g, layout, e.turns_series, mag.resistivity, mag.recoil_permeability, 100.0, 300.0)
+    b = g.alpha_m * g.theta_p * g.R_ro
+    n_c = 8  # b / 8 = 6.5 mm, below the half wavelength pi R / nu of every harmonic up to nu = 17
+    kept = 30 * layout.pole_pairs  # the harmonics summed; those narrower than b/16 fall back to their own width
+    one = magnet_eddy_loss(*args, harmonics=kept // layout.pole_pairs, segments_circumferential=n_c)
+    two = magnet_eddy_loss(*args, harmonics=kept // layout.pole_pairs, segments_circumferential=2 * n_c)
+    # ratio of the low harmonics' part: (1/4) k(L / (b/2n)) / k(L / (b/n)); the high harmonics'
+    # (half wavelength below b/2n) do not change, so the total falls between 1/4 and 1
+    low = 0.25 * rectangle_factor(g.L / (b / (2 * n_c))) / rectangle_factor(g.L / (b / n_c))
+    assert low * 0.999 < float(two / one) < 1.0
+    # along the stack: pieces 10 mm long and b / 8 wide, the factor of that aspect ratio alone
+    # on the harmonics wide enough (all of them for the first few orders)
+    base = magnet_eddy_loss(*args, harmonics=2, segments_circumferential=n_c)
+    cut = magnet_eddy_loss(*args, harmonics=2, segments_circumferential=n_c, segments_axial=20)
+    a, l = b / n_c, g.L / 20
+    expect = rectangle_factor(max(a, l) / min(a, l)) * min(a, l) ** 2 / (a**2 * rectangle_factor(g.L / a))
+    assert float(cut / base) == pytest.approx(expect, rel=1e-9)

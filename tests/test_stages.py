@@ -65,7 +65,7 @@ def test_thermal_stage_leaves_the_maps_stage_output_alone(seed_result, seed_spec
     machine_before = dict(maps_out.machine)
     th = thermal_stage(seed_spec, st["winding"], st["geometry"], st["machine"], st["maps"])
     assert st["maps"].maps is maps_out  # the same object before and after
-    assert maps_out.thermal is None and "p_magnet" not in maps_out.grid
+    assert maps_out.thermal is None and "p_magnet" in maps_out.grid  # schema 1.1: the maps stage's own loss
     assert list(maps_out.grid) == list(grid_before) and dict(maps_out.machine) == machine_before
     for k, v in grid_before.items():
         np.testing.assert_array_equal(maps_out.grid[k], v, err_msg=k)

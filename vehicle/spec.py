@@ -147,7 +147,7 @@ def ideal_motor_tables(speed_max: float = 20000 * RPM) -> dict:
     W, T = np.meshgrid(w, t, indexing="ij")
     zeros = np.zeros((3, 3))
     return {
-        "speed": w, "torque": t, "i_dc": W * T / 48.0, "p_loss": zeros, "torque_max": np.full(3, 1e12),
+        "speed": w, "torque": t, "i_dc": W * T / 48.0, "p_loss": zeros, "p_thermal": zeros, "torque_max": np.full(3, 1e12),
         "torque_min": np.full(3, -1e12), "dc_levels_up": np.linspace(0, 1, 3), "torque_for_dc_up": zeros,
         "dc_levels_down": np.linspace(-1, 0, 3), "torque_for_dc_down": zeros, "V_dc": 48.0, "inertia": 0.0,
         "winding_K": np.full((3, 3), np.nan), "winding_tau": np.full((3, 3), np.nan),
@@ -193,7 +193,7 @@ def build_plant(spec: VehicleSpec, motor: dict | None = None, engine: Engine = E
         g_drag0=gearbox.drag_torque_0, g_drag_w=gearbox.drag_per_speed, g_up=gearbox.upshift_speed,
         g_down=gearbox.downshift_speed, g_shift_time=gearbox.shift_time,
         m_w0=m_w0, m_dw=m_dw, m_t0=m_t0, m_dt=m_dt, m_idc=np.ascontiguousarray(motor["i_dc"]),
-        m_loss=np.ascontiguousarray(motor["p_loss"]), m_tmax=np.ascontiguousarray(motor["torque_max"]),
+        m_loss=np.ascontiguousarray(motor["p_thermal"]), m_tmax=np.ascontiguousarray(motor["torque_max"]),
         m_tmin=np.ascontiguousarray(motor["torque_min"]), m_up0=up0, m_dup=dup,
         m_t_up=np.ascontiguousarray(motor["torque_for_dc_up"]), m_down0=down0, m_ddown=ddown,
         m_t_down=np.ascontiguousarray(motor["torque_for_dc_down"]),

@@ -130,12 +130,15 @@ def book_p4(p, veh, x, q, energy, j, dt):
 @jit
 def motor_thermal(p, veh, x, q, dt):
     """First-order winding and magnet rises with the map file's K and tau (seed eq 3.95),
-    exact over the step."""
+    exact over the step. K multiplies the loss the map file says it does (``/thermal``
+    ``loss_basis``, in schema 1.1 the total: copper + iron + magnet); a decoupled machine
+    (no torque asked) has none."""
     if not veh.use_p4 or veh.ideal_p4:
         return
     w_m_bar = 0.5 * (x[_X.v] + q[_Q.v1]) / veh.R * veh.i_r
-    loss = q[_Q.loss]
-    ci, ck, cs, cr = cell(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_K_w.shape[0], p.m_K_w.shape[1], w_m_bar, q[_Q.t_m])
+    t_m = q[_Q.t_m]
+    ci, ck, cs, cr = cell(p.m_w0, p.m_dw, p.m_t0, p.m_dt, p.m_K_w.shape[0], p.m_K_w.shape[1], w_m_bar, t_m)
+    loss = bilinear(p.m_loss, ci, ck, cs, cr) if t_m != 0.0 else 0.0
     kw = bilinear(p.m_K_w, ci, ck, cs, cr)
     tw = bilinear(p.m_tau_w, ci, ck, cs, cr)
     km = bilinear(p.m_K_m, ci, ck, cs, cr)

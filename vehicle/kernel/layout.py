@@ -138,7 +138,7 @@ class Plant(NamedTuple):
     m_t0: float
     m_dt: float
     m_idc: np.ndarray  # A, (n_w, n_t)
-    m_loss: np.ndarray  # W
+    m_loss: np.ndarray  # W, the loss the thermal K multiplies (the map file's loss_basis)
     m_tmax: np.ndarray  # N m on the speed axis
     m_tmin: np.ndarray
     m_up0: float  # inverse DC-current tables (seed eq 4.5)

@@ -205,6 +205,7 @@ class CapacitySweep:
     delta_soc: np.ndarray  # SoC end of cycle 3 - end of cycle 2
     max_recoverable: np.ndarray  # J, method 1's E_reg,pot (eq 4.17, n_cycles,): not a bound, see below
     braking: np.ndarray  # J, method 1's braking energy at the tyres (n_cycles,): the bound of ``recovered``
+    winding_end_C: np.ndarray | None = None  # degC, the winding at the end of the chained cycles (the derating's input)
 
     @property
     def q_act_Ah(self) -> np.ndarray:
@@ -238,7 +239,8 @@ def capacity_sweep(spec: VehicleSpec, plant=None, cycles=SIZING_CYCLES, strings=
     n = len(strings)
     cfg = concat_configs(_hybrid(spec, n, n_parallel=strings, soc0=soc0, max_electric_speed=1e3),
                          build_configs(spec, 1, strategy="conventional", start_stop=0.0))  # fmt: skip
-    out = {k: [] for k in ("recovered", "consumed", "fuel", "fuel_corrected", "fuel_conventional", "delta_soc", "max_rec", "braking")}
+    out = {k: [] for k in ("recovered", "consumed", "fuel", "fuel_corrected", "fuel_conventional", "delta_soc", "max_rec", "braking",
+                           "winding")}  # fmt: skip
     for name in cycles:
         last, final, dist = _chained(plant, cfg, name, dt, scheduler, progress, f"capacity sweep {name}")
         fuel = last["fuel_mass"] / plant.fuel_density / (dist / 1e5)
@@ -248,11 +250,12 @@ def capacity_sweep(spec: VehicleSpec, plant=None, cycles=SIZING_CYCLES, strings=
         out["fuel_corrected"].append(soc_corrected_fuel(plant, {k: v[:n] for k, v in last.items()}, dist))
         out["fuel_conventional"].append(fuel[n])
         out["delta_soc"].append(final["soc"][:n] - final["soc_at_snapshot"][:n])
+        out["winding"].append(cfg.coolant_temperature[:n] + final["winding_rise"][:n])
         m1 = recoverable_energy(spec, name, dt)
         out["max_rec"].append(m1["reg_pot"])
         out["braking"].append(m1["braking"])
     return CapacitySweep(tuple(cycles), strings * CELL_4AH4_NMC.capacity_Ah, *(np.array(out[k]) for k in (
-        "recovered", "consumed", "fuel", "fuel_corrected", "fuel_conventional", "delta_soc", "max_rec", "braking")))  # fmt: skip
+        "recovered", "consumed", "fuel", "fuel_corrected", "fuel_conventional", "delta_soc", "max_rec", "braking", "winding")))  # fmt: skip
 
 
 @dataclass

@@ -63,7 +63,7 @@ def run_sizing_study(spec, plant=None, cycles=SIZING_CYCLES, strings=None, soc0=
         q_star = float(sweep.capacity_Ah[kq])
         matrix = delta_soc_matrix(spec, plant, cycles, strings[kq], float(sweep.soc0[k_soc]), v_star[:, kq, k_soc], dt)
     return {"method1": method1, "capacity": cap, "sweep": sweep, "v_star": v_star, "q_star": q_star,
-            "soc0_star": float(sweep.soc0[k_soc]), "matrix": matrix}  # fmt: skip
+            "soc0_star": float(sweep.soc0[k_soc]), "matrix": matrix, "motor_derating_C": tuple(spec.ems.motor_temperature)}  # fmt: skip
 
 
 def _method1_section(method1: dict, cycles) -> list[str]:
@@ -159,6 +159,15 @@ def write_sizing_report(res: dict, out, spec_text: str = "", plots: bool = True)
           "making it with the engine through the road and the P4 (`vehicle.studies.battery_sizing.soc_corrected_fuel`)."), "",
           "Capacity where the recovered energy reaches 95 % of its maximum: "
           + ", ".join(f"{NAMES.get(c, c)} {q:.1f} Ah" for c, q in zip(cycles, sat)) + ".", ""]  # fmt: skip
+    if cap.winding_end_C is not None:
+        lo, hi = res.get("motor_derating_C", (110.0, 130.0))
+        hot = [NAMES.get(c, c) for c, w in zip(cycles, cap.winding_end_C) if np.nanmax(w) > lo]
+        L += ["Winding temperature at the end of the chained cycles, smallest to largest pack: "
+              + ", ".join(f"{NAMES.get(c, c)} {np.nanmin(w):.0f}-{np.nanmax(w):.0f} degC" for c, w in zip(cycles, cap.winding_end_C))
+              + f". The seed's motor derating (4.3.1) acts from {lo:g} degC (nothing at {hi:g} degC)"
+              + (f": on {', '.join(hot)} the recovered energy is limited by the machine's temperature, so those saturate at "
+                 "a smaller capacity than their braking energy alone would give (the seed lists temperatures among the limits "
+                 "of Fig 4.6)." if hot else "; no cycle reaches it."), ""]  # fmt: skip
     L += _method2_against_method1(res["method1"], cap)
     v_star = res["v_star"]
     L += ["## Methods 3-4: V_max,PE x capacity x SoC0 and the equilibrium points (Figs 4.10-4.15)", "",

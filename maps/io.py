@@ -96,7 +96,7 @@ def write_map_file(path, maps: OperatingMaps, spec_yaml: str = "", generator: st
             gt = _scale(g, "torque", maps.torque, "N m", "shaft torque, negative when generating")
             for name, (units, long_name) in GRID_FIELDS.items():
                 ds = _dataset(g, name, maps.grid[name], units, long_name, (gs, gt))
-                if name == "p_loss":
+                if name == "p_loss" and _sums_its_components(maps):
                     ds.attrs["components"] = np.array(LOSS_COMPONENTS, dtype=h5py.string_dtype())
             _dataset(g, "feasible", maps.feasible.astype(bool), "1", "operating point within the current and voltage limits", (gs, gt))
             if maps.thermal is not None:
@@ -161,6 +161,13 @@ def grid_interpolator(speed, torque, table, feasible=None, fill_value=np.nan) ->
     return RegularGridInterpolator((speed, torque), fill_along_torque(data), bounds_error=False, fill_value=fill_value)
 
 
+def _sums_its_components(maps: OperatingMaps) -> bool:
+    """Whether every loss component is given wherever the total is (a designed machine; a
+    catalogue import knows its total loss only, and its file then names no components)."""
+    total = np.isfinite(maps.grid["p_loss"]) & maps.feasible
+    return all(np.all(np.isfinite(maps.grid[c])[total]) for c in LOSS_COMPONENTS)
+
+
 def _strings(value) -> tuple:
     """A list-of-names attribute (an HDF5 string array, or one string) as a tuple of str."""
     if value is None:
@@ -221,7 +228,9 @@ class MotorMaps:
             if "p_magnet" not in g:  # a 1.0 file: no magnet loss in its p_loss, i_dc and efficiency
                 self.grid["p_magnet"] = np.where(self.feasible, 0.0, np.nan)
             self.loss_components = _strings(g["p_loss"].attrs.get("components")) if "p_loss" in g else ()
-            self.loss_components = self.loss_components or LOSS_COMPONENTS_1_0
+            if not self.loss_components and version.startswith("1.0"):
+                self.loss_components = LOSS_COMPONENTS_1_0  # what a 1.0 file's p_loss held
+            # (a 1.1 file without components, a catalogue import, knows its total loss only)
             self.thermal = None
             if "thermal" in f:
                 t = f["thermal"]
@@ -298,7 +307,7 @@ class MotorMaps:
 
     def thermal_loss_grid(self) -> np.ndarray:
         """The (n_speed, n_torque) loss the thermal K multiplies [W] (NaN outside the machine)."""
-        basis = self.thermal_loss_basis or self.loss_components
+        basis = self.thermal_loss_basis or self.loss_components or ("p_loss",)  # an import: its total
         return sum(np.where(self.feasible, self.grid[name], np.nan) for name in basis)
 
     def p_copper(self, speed, torque):

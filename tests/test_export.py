@@ -131,6 +131,14 @@ def test_catalogue_import_reports_what_is_missing(tmp_path):
     r = read_map_file(write_map_file(tmp_path / "cat.h5", maps))
     assert r.torque_max(2000 * np.pi / 30) == pytest.approx(50)
     assert r.i_dc(2000 * np.pi / 30, 30.0) > 0
+    # schema 1.1: a catalogue knows its total loss only; the file names no components of it,
+    # and what a thermal model would multiply is that total
+    import h5py
+
+    with h5py.File(r.path) as f:
+        assert "components" not in f["grid/p_loss"].attrs
+    assert r.loss_components == ()
+    np.testing.assert_array_equal(r.thermal_loss_grid(), np.where(r.feasible, r.grid["p_loss"], np.nan))
 
 
 @pytest.mark.parametrize(

@@ -359,6 +359,7 @@ def test_inverse_dc_current_map_against_brute_force(map_path):
     levels_down = np.linspace(np.nanmin(i_dc[:, r.torque <= 0]), 0.0, 1025)
     limits = np.geomspace(2.0, 600.0, 10)
     speeds = np.r_[r.speed[:12], r.speed[12:-1:12]]
+    checked = total = 0
     for speed in speeds:
         for sign, levels, inverse in ((1, levels_up, r.max_torque_for_dc_current), (-1, levels_down, r.min_torque_for_dc_current)):
             lim = sign * limits
@@ -368,19 +369,31 @@ def test_inverse_dc_current_map_against_brute_force(map_path):
             lo, hi = levels[k], levels[k + 1]
             w = (lim - lo) / (hi - lo)
             line = (1 - w) * _first_crossing(r, speed, lo, sign) + w * _first_crossing(r, speed, hi, sign)
-            bad = np.abs(t - line) > 2e-3
+            # beyond the row's last feasible grid torque, up to the envelope, the table
+            # extrapolates the current linearly (MotorMaps._inverse_row) and the brute force,
+            # through the grid interpolator, holds it (fill_along_torque): the two disagree, by
+            # less than the map's torque step, for limits between the current at that grid
+            # point and the extrapolated one at the envelope (the seed machine braking at 1232
+            # rad/s: -597.7 A at -29.6 N m, the envelope -30.2 N m; at -600 A the inverse gives
+            # -29.75, the brute force the envelope). Those limits are ties.
+            k_w = int(np.argmin(np.abs(r.speed - speed)))
+            side = (r.torque >= 0) if sign > 0 else (r.torque <= 0)
+            ok_t = r.feasible[k_w] & side
+            tq, cur = r.torque[ok_t], r.grid["i_dc"][k_w, ok_t]
+            if sign < 0:
+                tq, cur = tq[::-1], cur[::-1]
+            env = float(r.torque_max(speed) if sign > 0 else r.torque_min(speed))
+            slope = (cur[-1] - cur[-2]) / (tq[-1] - tq[-2])
+            ends = sorted((cur[-1], cur[-1] + slope * (env - tq[-1])))
+            inside = ~((lim >= ends[0]) & (lim <= ends[1]))
+            bad = inside & (np.abs(t - line) > 2e-3)
             assert not bad.any(), (speed, sign, lim[bad], t[bad], line[bad], bf[bad])
             d = levels[1] - levels[0]
             tight, loose = _first_crossing(r, speed, lim - sign * d, sign), _first_crossing(r, speed, lim + sign * d, sign)
-            # beyond the row's last feasible grid torque, up to the envelope, the table is
-            # extrapolated along torque (fill_along_torque): a bound there is as good as the
-            # map's torque step (the seed machine braking at 1232 rad/s: -29.6 N m the last grid
-            # point, -30.2 the envelope; the inverse gives -29.75 at -600 A)
-            row = r.torque[r.feasible[np.argmin(np.abs(r.speed - speed))]]
-            edge = row.max() if sign > 0 else row.min()
-            inside = sign * tight <= sign * edge
             bad = inside & ((sign * t < sign * tight - 1e-6) | (sign * t > sign * loose + 1e-6))
             assert not bad.any(), (speed, sign, lim[bad], t[bad], tight[bad], loose[bad])
+            checked, total = checked + int(inside.sum()), total + inside.size
+    assert checked >= total - 4, (checked, total)  # the ties are a few points, not the test
 
 
 def test_regression_magnet_loss_is_in_the_file_and_the_dc_current(seed_map_path, maps):

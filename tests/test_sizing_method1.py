@@ -200,3 +200,68 @@ def test_unbracketed_crossings_explain_the_gaps():
     # with the SoC above 30 % the crossing is an equilibrium, and no gap is reported
     sw2 = SpeedSweep(("nedc",), np.array([13.2]), np.array([0.7]), V, rec, con, np.zeros_like(rec), low + 0.1, np.zeros_like(rec))
     assert np.isfinite(equilibrium_points(sw2)[0, 0, 0]) and unbracketed_crossings(sw2) == []
+
+
+# NREL FASTSim's vehicle database (fastsim/resources/FASTSim_py_veh_db.csv, BSD-3-Clause), the
+# 2016 Ford Escape 4cyl 2WD, a C-segment SUV: dragCoef 0.355, frontalAreaM2 3.066, wheelRrCoef
+# 0.006. Air density 1.2 kg/m^3, g 9.81 m/s^2.
+ESCAPE_CDA = 0.355 * 3.066  # m^2
+ESCAPE_RR = 0.006
+
+
+def test_the_stand_ins_road_load_against_a_published_c_suv(vehicle_spec):
+    """Issue 12's recheck of the stand-in's road load. Its f2 (0.65 N/(m/s)^2) is the Escape's
+    aerodynamic drag, 0.5 rho CdA, within 1 %; its f0 (250 N) is 2.7 times the Escape's rolling
+    resistance at the stand-in's mass (94 N): the rest is what seed Table 3.4's 30 N m at
+    130 km/h (ratio 12, radius 0.300 m, eta 0.95) needs, 28.9 N m with 250 N against 24.8 N m
+    with 94 N (the expected torques are F R / (i eta), computed here)."""
+    ch, ax = vehicle_spec.chassis, vehicle_spec.rear_axle
+    assert ch.road_load_f2 == pytest.approx(0.5 * 1.2 * ESCAPE_CDA, rel=0.01)
+    f0_escape = ESCAPE_RR * ch.mass * 9.81
+    assert ch.road_load_f0 / f0_escape == pytest.approx(2.65, abs=0.05)
+    v = 130 / 3.6
+
+    def torque(f0):
+        return (f0 + ch.road_load_f1 * v + ch.road_load_f2 * v**2) * ch.rolling_radius / (ax.ratio * ax.efficiency)
+
+    assert torque(ch.road_load_f0) == pytest.approx(30.0, rel=0.05)  # seed Table 3.4
+    assert torque(f0_escape) == pytest.approx(24.8, abs=0.1)
+
+
+def test_with_a_published_rolling_resistance_method_1_meets_fig_4_5_in_part(vehicle_spec):
+    """With the Escape's rolling resistance (f0 94 N) the stand-in's method 1 (eq 4.17) gives
+    the WLTC a size (1.3 MJ, 7.6 Ah) where 250 N gives none (-285 kJ), the NEDC stays below the
+    seed's 10 Ah (Fig 4.5: 8.4 Ah) and the Artemis grows (26 Ah; the seed: above 30 Ah). The
+    shipped default keeps 250 N for Table 3.4 (the test above): the seed's chapter-3 and
+    chapter-4 numbers cannot both be met by one road load of this car."""
+    ch = vehicle_spec.chassis
+    published = vehicle_spec.model_copy(update={"chassis": ch.model_copy(update={"road_load_f0": ESCAPE_RR * ch.mass * 9.81})})
+    q = {c: recoverable_energy(published, c, 0.1) for c in ("nedc", "wltc_class3b", "artemis")}
+    assert q["wltc_class3b"]["reg_pot"] > 1.0e6
+    assert q["nedc"]["capacity_Ah"] < 10.0
+    assert q["artemis"]["capacity_Ah"] > 25.0 > 18.5 > recoverable_energy(vehicle_spec, "artemis", 0.1)["capacity_Ah"]
+    assert recoverable_energy(vehicle_spec, "wltc_class3b", 0.1)["reg_pot"] < 0
+
+
+def test_the_seeds_10_ah_at_4_4_ah_is_not_the_cells_charge_limit(vehicle_spec, plant):
+    """Seed Fig 4.7: a 4.4 Ah pack recovers about 10 Ah over the WLTP. Issue 12 asked whether the
+    default cell's 12C charge limit is why the stand-in recovers 2.8 Ah: with the limit raised
+    to 400C (1760 A, beyond the machine's generating envelope at 48 V) it recovers 5.0 Ah, with
+    the published rolling resistance as well 5.7 Ah. The charge limit accounts for a factor of
+    1.8, not the seed's 3.6: the rest is how much of its 2.2 Ah window (30-80 % SoC) the car
+    empties by electric traction between brakings, which the seed's confidential car and
+    strategy data set."""
+    from vehicle.battery import CellTable
+
+    def q_act(spec, c_rate):
+        cell = CellTable.power_cell(capacity_Ah=4.4, r_discharge=3.0e-3, r_charge=3.3e-3, c_rate_discharge=max(20.0, c_rate),
+                                    c_rate_charge=c_rate, source="test")  # fmt: skip
+        return float(capacity_sweep(spec, build_plant(spec, cell=cell), cycles=("wltc_class3b",), strings=[1], progress=False).q_act_Ah[0, 0])
+
+    default = q_act(vehicle_spec, 12.0)
+    unlimited = q_act(vehicle_spec, 400.0)
+    ch = vehicle_spec.chassis
+    published = vehicle_spec.model_copy(update={"chassis": ch.model_copy(update={"road_load_f0": ESCAPE_RR * ch.mass * 9.81})})
+    assert default == pytest.approx(2.8, abs=0.2)
+    assert unlimited < 6.0 and unlimited / default < 2.0
+    assert q_act(published, 400.0) < 6.0  # seed: about 10

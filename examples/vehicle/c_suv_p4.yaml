@@ -14,6 +14,12 @@ chassis:
     Stand-in calibrated to seed Tables 3.2-3.4 (mass within the 1400-1600 kg C-class range
     of seed chapter 5; f0 and f2 chosen to give 30 Nm at 130 km/h with ratio 12).
   mass_kg: 1600
+  # f2: the aerodynamic drag of a published C-SUV, 0.5 rho CdA with the 2016 Ford Escape's
+  # CdA = 0.355 x 3.066 m^2 (NREL FASTSim vehicle database, rho 1.2 kg/m^3): 0.653.
+  # f0: 250 N is what seed Table 3.4's 30 N m at 130 km/h needs (28.9 N m here); the Escape's
+  # rolling resistance (0.006) at 1600 kg is 94 N, which gives 24.8 N m at 130 km/h but meets
+  # the seed's Fig 4.5 better (method 1: NEDC 8.4 Ah, WLTC 7.6 Ah where 250 N gives no size,
+  # Artemis 26 Ah). One road load cannot meet both chapters (tests/test_sizing_method1.py).
   road_load_f0_N: 250
   road_load_f1_N_per_mps: 0
   road_load_f2_N_per_mps2: 0.65

@@ -85,16 +85,19 @@ def fig_contour(mp: OperatingMaps, name: str, label: str, title: str, levels=20,
 
 def fig_losses(mp: OperatingMaps) -> bytes:
     """Total loss (``p_loss``) over (speed, torque) and a panel per component it sums
-    (copper, iron, magnet), on one colour scale, with the peak and continuous envelopes."""
+    (copper, iron, magnet), each on its own colour scale (the iron loss is a few percent of
+    the total at high speed) with iso-loss lines, and the peak and continuous envelopes."""
     parts = [n for n in ("p_copper", "p_iron", "p_magnet") if n in mp.grid and np.isfinite(mp.grid[n]).any()]
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8.5), sharex=True, sharey=True)
-    total = mp.grid["p_loss"]
-    top = float(np.nanmax(total)) if np.isfinite(total).any() else 1.0
-    levels = np.linspace(0.0, top, 21)
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8.5), sharex=True, sharey=True)
     titles = {"p_loss": "Total loss (p_loss = " + " + ".join(p.removeprefix("p_") for p in parts) + ")",
               "p_copper": "copper", "p_iron": "iron", "p_magnet": "magnet (eddy currents)"}  # fmt: skip
     for ax, name in zip(axes.ravel(), ["p_loss", *parts]):
-        cs = ax.contourf(mp.speed * RPM, mp.torque, mp.grid[name].T, levels=levels, cmap="magma", extend="max")
+        data = mp.grid[name]
+        top = float(np.nanmax(data)) if np.isfinite(data).any() else 0.0
+        levels = np.linspace(0.0, top if top > 0 else 1.0, 21)
+        cs = ax.contourf(mp.speed * RPM, mp.torque, data.T, levels=levels, cmap="magma", extend="max")
+        ax.contour(mp.speed * RPM, mp.torque, data.T, levels=levels[::4], colors="w", linewidths=0.3)
+        fig.colorbar(cs, ax=ax, label=("total" if name == "p_loss" else titles[name].split(" (")[0]) + " loss [W]")
         _envelopes(ax, mp)
         ax.set_facecolor("0.85")
         ax.set_title(titles[name], fontsize=10)
@@ -105,7 +108,6 @@ def fig_losses(mp: OperatingMaps) -> bytes:
     for ax in axes[:, 0]:
         ax.set_ylabel("shaft torque [N m]")
     axes[0, 0].legend(loc="upper right", fontsize=7, facecolor="0.6")
-    fig.colorbar(cs, ax=axes, label="loss [W]", shrink=0.8)
     return _png(fig)
 
 

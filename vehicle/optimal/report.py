@@ -45,7 +45,15 @@ def _markdown(study: OptimalStudy) -> str:
             L.append(f"| {c} | {_LABEL[s]} | {x['fuel_l_100km']:.3f} | {x['fuel_soc_corrected_l_100km']:.3f} | {gap:+.1f} % | "
                      f"{100 * x['soc_final']:.1f} % | {x['runtime_s']:.2f} |")  # fmt: skip
         beaten = [s for s in STRATEGIES if s != "dp" and r[s]["fuel_soc_corrected_l_100km"] < best]
-        if beaten:
+        hot = r["dp"].get("winding_max_C", -np.inf) >= study.motor_derating_C[0]
+        if beaten and hot:
+            findings.append(f"- **{c}: {', '.join(_LABEL[s] for s in beaten)} below the DP on SoC-corrected fuel**: the DP's "
+                            f"run heats the winding to {r['dp']['winding_max_C']:.0f} degC, into the motor derating (from "
+                            f"{study.motor_derating_C[0]:g} degC), where the rules keep it at "
+                            f"{max(r[s].get('winding_max_C', np.nan) for s in beaten):.0f} degC. The DP's states are the SoC and "
+                            "the engine's on-time, the temperatures come from the reference run: with the derating acting it is "
+                            "not the optimum (the winding as a DP state is not built).")  # fmt: skip
+        elif beaten:
             findings.append(f"- **{c}: {', '.join(_LABEL[s] for s in beaten)} below the DP on SoC-corrected fuel**: the "
                             "correction values the Simple Hybrid's net discharge at the engine's marginal cost, which a "
                             "charge-sustaining run cannot; compare at equal final SoC.")  # fmt: skip

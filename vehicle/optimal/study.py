@@ -43,6 +43,7 @@ class OptimalStudy:
     convergence: dict = field(default_factory=dict)  # cycle -> {step: fuel}
     dp_own: dict = field(default_factory=dict)  # cycle -> {cost, replay, rel}
     capacity: dict = field(default_factory=dict)  # pack Ah -> cycle -> strategy -> numbers (the sweep)
+    motor_derating_C: tuple = (110.0, 130.0)  # the spec's motor derating (full, zero), degC
 
 
 def tune_ecms(plant, spec: VehicleSpec, v, grade, dt: float, rounds: int = 3, width: int = 12):
@@ -85,7 +86,7 @@ def _compare(plant, spec, name, dt, n_soc, soc_step, convergence, progress=None,
     base = build_configs(spec, 2, strategy=["conventional", "simple_hybrid"])
     r = simulate(plant, base, v, grade=grade, dt=dt, record=True)
     rt = (time.perf_counter() - t0) / 2
-    fields = ("t", "v", "soc", "p4_torque", "mode", "engine_torque")
+    fields = ("t", "v", "soc", "p4_torque", "mode", "engine_torque", "winding_rise")
     for k, s in enumerate(("conventional", "simple_hybrid")):
         res[s] = _numbers(plant, r.energy, r.final, k, r.energy["distance"][k], rt)
         tr[s] = {f: r.trace[f][k] for f in fields}
@@ -115,8 +116,9 @@ def _compare(plant, spec, name, dt, n_soc, soc_step, convergence, progress=None,
         # value (the cost-to-go at SoC0) carries the grid's interpolation error on top
         conv = {"fuel_kg": {f"{soc_step:g}": dp.fuel, f"{soc_step / 2:g}": fine.fuel}, "rel": float(dp.fuel / fine.fuel - 1),
                 "value_kg": {f"{soc_step:g}": dp.cost, f"{soc_step / 2:g}": fine.cost}, "value_rel": float(dp.cost / fine.cost - 1)}  # fmt: skip
-    for s in res.values():
+    for name_s, s in res.items():
         s["distance_reference_m"] = distance_ref
+        s["winding_max_C"] = float(spec.coolant_temperature + np.max(tr[name_s]["winding_rise"]))
     return cyc.name, res, tr, own, conv
 
 
@@ -127,7 +129,8 @@ def run_optimal_study(spec: VehicleSpec, cycles=("nedc", "wltc_class3b", "ftp75"
     for each number of parallel strings in ``strings``, the capacity sweep (without the
     convergence check)."""
     plant = build_plant(spec)
-    study = OptimalStudy(spec.name, dt, spec.battery.soc_initial, soc_step, charge_sustaining)
+    study = OptimalStudy(spec.name, dt, spec.battery.soc_initial, soc_step, charge_sustaining,
+                         motor_derating_C=tuple(spec.ems.motor_temperature))  # fmt: skip
     n_soc = int(round((SOC_RANGE[1] - SOC_RANGE[0]) / soc_step)) + 1
     steps = len(cycles) * (1 + len(strings))
     done = 0

@@ -162,7 +162,7 @@ def write_sizing_report(res: dict, out, spec_text: str = "", plots: bool = True)
     if cap.winding_end_C is not None:
         lo, hi = res.get("motor_derating_C", (110.0, 130.0))
         hot = [NAMES.get(c, c) for c, w in zip(cycles, cap.winding_end_C) if np.nanmax(w) > lo]
-        L += ["Winding temperature at the end of the chained cycles, smallest to largest pack: "
+        L += ["Winding temperature at the end of the chained cycles (the range over the packs): "
               + ", ".join(f"{NAMES.get(c, c)} {np.nanmin(w):.0f}-{np.nanmax(w):.0f} degC" for c, w in zip(cycles, cap.winding_end_C))
               + f". The seed's motor derating (4.3.1) acts from {lo:g} degC (nothing at {hi:g} degC)"
               + (f": on {', '.join(hot)} the recovered energy is limited by the machine's temperature, so those saturate at "

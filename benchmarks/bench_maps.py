@@ -1,6 +1,6 @@
 """Benchmark: a 200 x 200 operating map plus the envelopes of 20 current densities.
 
-Prints operating points per second of the CasADi kernels next to a plain numpy grid search
+Prints operating points per second of the field-weakening solver (bracketed roots, CasADi derivatives) next to a plain numpy grid search
 (minimum current over a 400 x 400 grid of the current disc for each point), run in the same
 process on a sample of the same points. Run: python benchmarks/bench_maps.py
 """
@@ -72,7 +72,7 @@ def main():
 
     print(f"points: {W.size} map + {2 * S.size} envelope = {n_points}")
     print(f"kernel build (first call): {t_build:.3f} s")
-    print(f"CasADi kernels: {best:.3f} s  ->  {rate:,.0f} points/s (best of {len(runs)})")
+    print(f"field-weakening solver: {best:.3f} s  ->  {rate:,.0f} points/s (best of {len(runs)})")
     print(f"numpy grid search (400 x 400 disc), {len(sample)} points: {t_ref:.3f} s  ->  {rate_ref:,.0f} points/s")
     print(f"ratio: {rate / rate_ref:,.0f} x faster; grid-search current differs by at most {err:.2%} of i_max")
     print(f"envelope points feasible: {np.mean(e1.mode > 0):.1%} motoring, {np.mean(e2.mode > 0):.1%} generating")

@@ -3,7 +3,8 @@
 For every (speed, signed shaft torque) of the grid: the minimum-current operating point
 that meets the voltage limit (:mod:`motor_design.field_weakening`), then currents, voltages,
 DC current, losses and efficiency. For every current density of a list: the motoring and
-generating torque envelopes. All points are solved in two mapped CasADi calls.
+generating torque envelopes. Every point is solved at once, vectorised, by the field-weakening
+solver (its derivatives from CasADi).
 """
 
 from __future__ import annotations

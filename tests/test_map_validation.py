@@ -61,6 +61,11 @@ MUTATIONS = {
     "schema 2": (lambda f: f.attrs.__setitem__("schema_version", "2.0"), "version '2.0'"),
     "negative K": (lambda f: _at_feasible(f, "thermal/winding/K", -1.0), "/thermal/winding/K"),
     "no feasible point": (lambda f: f["grid/feasible"].__setitem__(Ellipsis, False), "no feasible point"),
+    # schema 1.1: p_loss is the sum of the datasets it names; the magnet loss is a loss
+    "p_loss not its sum": (lambda f: _set(f, "grid/p_loss", lambda d: d * 1.01), "not the sum of its components"),
+    "component missing": (lambda f: _delete(f, "grid/p_magnet"), "components p_magnet missing"),
+    "negative magnet loss": (lambda f: _at_feasible(f, "grid/p_magnet", -5.0), "/grid/p_magnet: negative loss"),
+    "em limit of wrong shape": (lambda f: _set(f, "envelope/torque_em_max", lambda d: d[:, :-1]), "/envelope/torque_em_max: shape"),
 }
 
 

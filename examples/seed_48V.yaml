@@ -77,3 +77,7 @@ cooling:                            # seed Tables 3.11 and 3.12
   # upper estimate); it is in the map file's p_loss, DC current and efficiency, and the
   # report also gives the seed comparison without it. Set none to leave it out.
   magnet_loss_model: harmonic_estimate
+
+fem:                                # the 2D finite-element check: design-motor --fem (about a minute)
+  enabled: false
+  seed_reference: true              # also the seed's Table 3.14 machine beside its Table 3.10 (COMSOL)

@@ -59,6 +59,11 @@ def write_outputs(res, out_dir: Path, quiet: bool = True) -> list[Path]:
     summary = {"meta": meta, **res.summary()}
     files: dict[str, bytes] = {"design.json": json.dumps(summary, indent=2, default=_json_default).encode()}
     figs = figures(res)
+    if res.fem is not None:
+        from .fem.report import fem_data, fem_figures
+
+        files["fem.json"] = json.dumps(fem_data(res.fem), indent=2, default=_json_default).encode()
+        figs.update(fem_figures(res.fem))
     files.update(figs)
     files["report.md"] = markdown_report(res, meta, list(figs)).encode()
     if res.mesh is not None:
@@ -86,6 +91,8 @@ def _parser() -> argparse.ArgumentParser:
                                           "where the shipped vehicle spec looks for the map file)")
     p.add_argument("--schema", action="store_true", help="print the spec's JSON Schema and exit")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress display")
+    p.add_argument("--fem", action="store_true", help="also the 2D finite-element check (fem.json, fem_*.png; about a minute; "
+                                                      "the spec's fem.enabled does the same)")
     return p
 
 
@@ -107,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
             raise SpecError(f"-o {out_dir}: exists and is not a folder")
         if args.quiet:
             with output_folder(out_dir, f"design-motor {__version__}") as tmp:  # an unwritable target fails first
-                res = run_design(spec, text)
+                res = run_design(spec, text, fem=args.fem or None)
                 files = write_outputs(res, tmp)
         else:
             from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -116,14 +123,16 @@ def main(argv: list[str] | None = None) -> int:
                 TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                 TimeElapsedColumn(), transient=False, console=None,
             ) as bar:  # fmt: skip
-                stages = (*(MACHINE_STAGES if hasattr(spec, "machine") else STAGES), "report and figures")
+                fem = (args.fem or spec.fem.enabled) if not hasattr(spec, "machine") else False
+                stages = (*(MACHINE_STAGES if hasattr(spec, "machine") else STAGES), *(("fem",) if fem else ()), "report and figures")
                 task = bar.add_task("design", total=len(stages))
 
                 def progress(stage: str) -> None:
-                    bar.update(task, description=stage, completed=stages.index(stage))
+                    main_stage = stage.split(":")[0]  # "fem: cogging" is a step of the fem stage
+                    bar.update(task, description=stage, completed=stages.index(main_stage))
 
                 with output_folder(out_dir, f"design-motor {__version__}") as tmp:
-                    res = run_design(spec, text, progress=progress)
+                    res = run_design(spec, text, progress=progress, fem=args.fem or None)
                     progress("report and figures")
                     files = write_outputs(res, tmp)
                 bar.update(task, description="done", completed=len(stages))
@@ -134,7 +143,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"design-motor: error: {e.filename or args.spec}: {describe(e)}\n")
         return 2
     if not args.quiet:
-        sys.stderr.write(f"wrote {len(files)} files to {out_dir}/ (report.md, design.json, maps.h5, figures)\n")
+        sys.stderr.write(f"wrote {len(files)} files to {out_dir}/ (report.md, design.json, maps.h5, figures"
+                         + (", fem.json" if res.fem is not None else "") + ")\n")
     return 0
 
 if __name__ == "__main__":  # pragma: no cover

@@ -55,6 +55,10 @@ class Steel:
     k_a: float  # W/(kg T^1.5 Hz^1.5)
     conductivity_thermal: float  # W/(m K), in the lamination plane
     source: str
+    # the magnetisation curve (the finite-element check): polarisation J [T] against H [A/m]
+    bh_H: tuple = ()
+    bh_J: tuple = ()
+    bh_source: str = ""
 
 
 @dataclass(frozen=True)
@@ -113,6 +117,12 @@ STEELS: dict[str, Steel] = {
             "conductivity 2.22e6 S/m of the Modelica Standard Library M400-50A data; no "
             "published excess-loss coefficient was found, so k_a = 0. Thermal "
             "conductivity 28 W/(m K) in plane: typical of 2 % Si non-oriented steel."
+        ),
+        bh_H=(75, 84, 93, 104, 117, 134, 159, 199, 282, 505, 1284, 3343, 6787, 11712, 19044, 50e3),
+        bh_J=(0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0),
+        bh_source=(
+            "Modelica Standard Library, Magnetic.FluxTubes.Material.SoftMagnetic.RawData.M400_50A "
+            "(50 Hz, 0/90 deg; J_sat = 2.0 T at H_sat = 50 kA/m, the last point)"
         ),
     ),
 }

@@ -44,7 +44,7 @@ __all__ = [
     "thermal_data_from_design", "cooling_data", "maps_copper_temperature", "rpm",
     "RequirementsStage", "SizingStage", "WindingStage", "GeometryStage", "MachineStage", "MapsStage", "ThermalStage",
     "requirements_stage", "sizing_stage", "winding_stage", "geometry_stage", "machine_stage", "machine_stage_from_params",
-    "maps_stage", "thermal_stage", "maps_for_file",
+    "maps_stage", "thermal_stage", "maps_for_file", "FemStage", "fem_stage",
 ]  # fmt: skip
 
 STAGES = ("requirements", "sizing", "winding", "geometry", "maps", "thermal")
@@ -104,6 +104,16 @@ class ThermalStage:
     demag_labels: tuple[str, ...]  # what each check takes
 
 
+@dataclass(frozen=True, eq=False)
+class FemStage:
+    """The finite-element check (issue 17): the field solution's results and, when the spec
+    asks, the seed's Table 3.14 machine beside its Table 3.10."""
+
+    result: object  # motor_design.fem.study.FEMResult
+    compared: dict  # quantity -> {fem, analytic, rel_diff}
+    seed: dict | None
+
+
 # --------------------------------------------------------------------------- the result
 
 
@@ -139,6 +149,7 @@ class DesignResult:
     report: analysis.ReportData = field(default_factory=analysis.ReportData)
     stage_results: Mapping = field(default_factory=lambda: MappingProxyType({}))
     headline: dict = field(default_factory=dict)  # continuous rating, demagnetization, back-EMF (analysis.headline_findings)
+    fem: FemStage | None = None
 
     def summary(self) -> dict:
         """A JSON-serialisable summary (SI units)."""
@@ -434,7 +445,45 @@ def _noop(_stage: str) -> None:
     pass
 
 
-def _design_stages(spec: Spec, progress):
+def fem_stage(spec: Spec, win: WindingStage, progress: Callable[[str], None] = _noop) -> FemStage:
+    """The 2D finite-element check of the designed machine (``motor_design.fem``): its
+    field solution beside the analytic psi_m, L_d, L_q and torque the maps are built on."""
+    from .fem.magnetostatics import steel_curve
+    from .fem.study import FEMSettings, compared, run_fem, seed_table_3_14
+
+    f, m, e = spec.fem, spec.motor, win.parameters
+    st = FEMSettings(size=f.mesh_size, gap_layers=f.gap_layers, no_load_positions=f.no_load_positions,
+                     cogging_positions=f.cogging_positions, angles=f.current_angles, ripple_positions=f.ripple_positions,
+                     map_points=f.map_points, map_positions=f.map_positions)  # fmt: skip
+    curve = steel_curve(m.steel_material(), win.inputs.stacking_factor)
+    res = run_fem(win.geometry, win.layout, e.turns_per_coil, e.parallel_paths, win.inputs.magnet, curve, e.i_max, e.i_cont,
+                  st, f.magnet_temperature_C, progress=lambda what: progress(f"fem: {what}"))  # fmt: skip
+    ind, mp = res.inductance, res.maps
+    cmp = {
+        "psi_m": compared(res.psi_m, e.psi_m),
+        "L_d_incremental": compared(ind["L_d_incremental_zero"], e.L_d),
+        "L_q_incremental": compared(ind["L_q_incremental_zero"], e.L_q),
+        "L_d_apparent_peak_current": compared(ind["L_d_apparent_peak"], e.L_d),
+        "L_q_apparent_peak_current": compared(ind["L_q_apparent_peak"], e.L_q),
+        # linear iron: the analytic model's own assumption, without the end winding (2D)
+        "psi_m_linear_iron": compared(ind["linear_iron"]["psi_m"], e.psi_m),
+        "L_d_linear_iron": compared(ind["linear_iron"]["L_d"], e.L_d - e.inductance.end_winding),
+        "torque_peak_current": compared(res.ripple["mean"], e.torque_dq_peak),
+        "torque_continuous_current": compared(float(np.max(res.torque_angle[float(e.i_cont)]["torque"])),
+                                              1.5 * e.pole_pairs * e.psi_m * e.i_cont),
+        "torque_maxwell_vs_arkkio": compared(res.ripple["maxwell_mean"], res.ripple["mean"]),
+        "torque_dq_vs_arkkio_peak_q": compared(float(mp["torque_dq"][-1, -1]), float(mp["torque_arkkio"][-1, -1])),
+    }  # fmt: skip
+    seed = None
+    if f.seed_reference:
+        args = dict(current_density_peak=m.current_density_peak, current_density_continuous=m.current_density_continuous,
+                    V_max=spec.supply.phase_voltage_peak, temperature_C=m.resistance_temperature_C)  # fmt: skip
+        seed = seed_table_3_14(win.inputs, win.layout, m.conductor_material(), args, curve, st,
+                               progress=lambda what: progress(f"fem: {what}"))  # fmt: skip
+    return FemStage(res, cmp, seed)
+
+
+def _design_stages(spec: Spec, progress, fem: bool = False):
     """The design stages in their order: (stage name, {result name: result})."""
     progress("requirements")
     req = requirements_stage(spec)
@@ -454,6 +503,9 @@ def _design_stages(spec: Spec, progress):
     yield "maps", {"machine": mach, "maps": mp}
     progress("thermal")
     yield "thermal", {"thermal": thermal_stage(spec, win, geo, mach, mp)}
+    if fem:
+        progress("fem")
+        yield "fem", {"fem": fem_stage(spec, win, progress)}
 
 
 def _machine_stages(spec: MachineSpec, progress):
@@ -484,6 +536,8 @@ def _fields(st: dict) -> dict:
         f.update(maps=maps_for_file(st["maps"], th))
     if th is not None:
         f.update(thermal=th.thermal, demag=th.demag, demag_labels=th.demag_labels)
+    if "fem" in st:
+        f.update(fem=st["fem"])
     return f
 
 
@@ -518,8 +572,10 @@ def run_design(
     spec_text: str = "",
     stop_after: str | None = None,
     progress: Callable[[str], None] = _noop,
+    fem: bool | None = None,
 ) -> DesignResult:
-    """Run the design stages on a validated spec.
+    """Run the design stages on a validated spec; ``fem``: also the finite-element check
+    (default: the spec's ``fem.enabled``; a machine spec has no geometry for it).
 
     Raises
     ------
@@ -527,12 +583,14 @@ def run_design(
         If the design cannot meet its targets (the message names the quantity).
     """
     machine = isinstance(spec, MachineSpec)
-    stages = MACHINE_STAGES if machine else STAGES
+    stages = MACHINE_STAGES if machine else STAGES + ("fem",)
     if stop_after is not None and stop_after not in stages:
         raise ValueError(f"stop_after = {stop_after!r}; allowed: {', '.join(stages)}")
     results: dict = {}
     run: list = []
-    for name, out in (_machine_stages if machine else _design_stages)(spec, progress):
+    with_fem = (not machine) and (spec.fem.enabled if fem is None else bool(fem))
+    gen = _machine_stages(spec, progress) if machine else _design_stages(spec, progress, with_fem)
+    for name, out in gen:
         results.update(out)
         run.append(name)
         if name == stop_after:

@@ -427,6 +427,10 @@ def markdown_report(res, meta: dict, figure_names: list[str]) -> str:
         lines += _maps_section(res)
     if res.thermal is not None:
         lines += _thermal_section(res)
+    if res.fem is not None:
+        from .fem.report import fem_markdown
+
+        lines += [fem_markdown(res.fem)]
     lines += _models_section(res)
     if figure_names:
         lines += ["## Figures", ""] + [f"![{n}]({n})" for n in figure_names] + [""]

@@ -411,6 +411,26 @@ class MapsSpec(_Model):
         return [j * 1e6 for j in _DEFAULT_J if j * 1e6 <= peak * (1 + 1e-12)]
 
 
+class FemSpec(_Model):
+    """The 2D finite-element check of the designed machine (``motor_design.fem``): off unless
+    ``enabled`` (or ``design-motor --fem``); about a minute on 2 cores with these defaults."""
+
+    enabled: bool = False
+    mesh_size: Millimetre | None = Field(
+        None, alias="mesh_size_mm", gt=0, le=50,
+        description="Element size in the iron and the slots; default: a slot pitch / 12.",
+    )  # fmt: skip
+    gap_layers: int = Field(2, ge=1, le=12, description="Elements across the air gap (the mesh-convergence study: 2 is within 0.1 % of 8).")
+    no_load_positions: int = Field(24, ge=6, le=720, description="Rotor positions over an electrical period, no load.")
+    cogging_positions: int = Field(24, ge=4, le=720, description="Rotor positions over a cogging period.")
+    current_angles: int = Field(13, ge=3, le=181, description="Current angles from -90 to 90 degrees (the torque curves).")
+    ripple_positions: int = Field(12, ge=2, le=360, description="Rotor positions over a sixth of an electrical period (the ripple).")
+    map_points: int = Field(11, ge=3, le=41, description="Currents per axis of the flux-linkage maps.")
+    map_positions: int = Field(2, ge=1, le=24, description="Rotor positions averaged per map point.")
+    magnet_temperature_C: float = Field(20.0, ge=-40, le=250, description="Magnet temperature of the field solution (the analytic psi_m is at 20 degC).")
+    seed_reference: bool = Field(False, description="Also solve the seed's Table 3.14 geometry and compare with its Table 3.10.")
+
+
 class Spec(_Model):
     """A complete design spec."""
 
@@ -422,6 +442,7 @@ class Spec(_Model):
     supply: SupplySpec
     cooling: CoolingSpec
     maps: MapsSpec = MapsSpec()
+    fem: FemSpec = FemSpec()
 
     @model_validator(mode="after")
     def _ratio_in_candidates(self):

@@ -109,3 +109,161 @@ def test_slotless_rotor_matches_the_closed_form(seed_design, mu_iron):
         fem = 2 * np.mean(br * np.cos(p * th))  # the fundamental's amplitude over whole periods
         ref = p / rc * field(rc)[0]
         assert fem == pytest.approx(ref, rel=0.01), (rc, fem, ref)
+
+
+# --------------------------------------------------------------------------- the machine
+
+
+@pytest.fixture(scope="module")
+def seed_fem(seed_design):
+    """The seed design's sector, shipped mesh (2 elements across the gap), at 20 degC."""
+    from motor_design.fem.magnetostatics import steel_curve
+    from motor_design.fem.study import FEMSettings, _band_segments, _Machine, _problem
+    from motor_design.materials import STEELS
+
+    g, lay, e = seed_design.geometry, seed_design.layout, seed_design.parameters
+    mesh = sector_mesh(g, gap_layers=2, n_band=_band_segments(g, lay, FEMSettings()))
+    curve = steel_curve(STEELS["M400-50A"], seed_design.sizing_inputs.stacking_factor)
+    problem = _problem(seed_design.sizing_inputs.magnet, 20.0, curve)
+    # phase A's axis: -60 deg electrical from the d axis at position 0 for this layout (the
+    # no-load sweep of run_fem finds it; test_run_fem_finds_the_frame checks that)
+    return _Machine(mesh, problem, lay, e.turns_per_coil, e.parallel_paths, np.radians(-60.0)), e
+
+
+def _torque_and_psi(m, position, i_d, i_q):
+    sol, dq, t = m.point(position, i_d, i_q)
+    return sol, dq, t
+
+
+@pytest.mark.parametrize("example", ["seed_48V", "p4_400V_12s10p"])
+def test_the_sector_is_the_whole_machine(example):
+    """The sector's (anti)periodic sides and the sliding interface's wrap: the seed machine's
+    180-degree periodic sector and the 400 V 12-slot/10-pole machine's 180-degree
+    anti-periodic one give the whole machine's phase flux linkages and torque, for a rotor
+    turned off its symmetric position and an unbalanced current (what a wrong sign at a side
+    or at the wrap would spoil). 0.5 %: the two meshes differ (measured 0.1 %)."""
+    from motor_design.fem.magnetostatics import steel_curve
+    from motor_design.fem.study import _problem
+    from motor_design.materials import STEELS
+
+    spec, _ = load_spec(EXAMPLES / f"{example}.yaml")
+    res = run_design(spec, stop_after="geometry")
+    g, lay, e = res.geometry, res.layout, res.parameters
+    problem = _problem(res.sizing_inputs.magnet, 20.0, steel_curve(STEELS["M400-50A"]))
+    out = []
+    for whole in (False, True):
+        mesh = sector_mesh(g, gap_layers=2, whole=whole)
+        k = int(round(np.radians(7.0) / mesh.band_step))
+        from motor_design.fem.magnetostatics import element_areas
+
+        J = post.current_density(mesh, lay, e.turns_per_coil, e.parallel_paths, np.array([1.0, -0.2, -0.8]) * e.i_cont,
+                                 element_areas(mesh))  # fmt: skip
+        sol = solve(mesh, problem, J, position=k)
+        out.append((post.flux_linkage(mesh, sol, lay, e.turns_per_coil, e.parallel_paths), post.torque_arkkio(mesh, sol),
+                    k * mesh.band_step))  # fmt: skip
+    (psi_s, t_s, a_s), (psi_w, t_w, a_w) = out
+    assert a_s == pytest.approx(a_w, abs=np.radians(0.2))  # the same rotor position to a band step
+    assert psi_s == pytest.approx(psi_w, rel=0.005, abs=0.005 * np.max(np.abs(psi_w)))
+    assert t_s == pytest.approx(t_w, rel=0.005)
+    assert abs(t_w) > 1.0  # a loaded point, not a cogging zero
+
+
+def test_mesh_convergence_of_flux_linkage_and_rated_torque(seed_design, seed_fem):
+    """The shipped mesh (2 elements across the gap, a slot pitch / 12 elsewhere) against one
+    with 6 across and a slot pitch / 24 (about 7 times the elements): the no-load d-axis flux
+    linkage and the torque at the continuous current within 1 % (the issue's bound; measured
+    0.05 % and 0.1 %, and an 8-layer mesh of 195,000 elements moves neither by more)."""
+    from motor_design.fem.study import FEMSettings, _band_segments, _Machine
+
+    m, e = seed_fem
+    g, lay = seed_design.geometry, seed_design.layout
+    st = FEMSettings(gap_layers=6, size=g.tau_s / 24)
+    fine = _Machine(sector_mesh(g, size=st.size, gap_layers=6, n_band=_band_segments(g, lay, st)), m.problem, lay, m.turns,
+                    m.paths, m.theta_a)  # fmt: skip
+    for machine in (m, fine):
+        machine.result = (machine.solve(0)[2][0], machine.point(0, 0.0, e.i_cont)[2])
+    assert fine.mesh.triangles.shape[1] > 5 * m.mesh.triangles.shape[1]
+    assert m.result[0] == pytest.approx(fine.result[0], rel=0.01)
+    assert m.result[1] == pytest.approx(fine.result[1], rel=0.01)
+
+
+def test_arkkio_maxwell_and_the_flux_linkage_torque_agree(seed_fem):
+    """At the continuous and the peak current on the q axis: Arkkio's torque against the
+    Maxwell stress on four circles in the gap (within 2 %, the issue's bound; measured
+    0.05 %), and against 1.5 p (psi_d i_q - psi_q i_d) from the same field's flux linkages,
+    averaged over a sixth of an electrical period (the ripple's period, which the
+    flux-linkage torque does not carry; within 2 %, measured 0.7 %); the torque is odd in i_q
+    where the rotor is symmetric (position 0: no cogging)."""
+    m, e = seed_fem
+    steps = int(round(2 * np.pi / m.p / 6 / m.mesh.band_step))
+    for current in (e.i_cont, e.i_max):
+        sol, dq, t = m.point(0, 0.0, current)
+        assert post.torque_maxwell(m.mesh, sol) == pytest.approx(t, rel=0.02)
+        ark, flux = [], []
+        for k in np.round(np.arange(4) * steps / 4).astype(int):
+            sol, dq, t = m.point(int(k), 0.0, current)
+            ark.append(t)
+            flux.append(1.5 * m.p * (dq[0] * current - dq[1] * 0.0))
+        assert np.mean(flux) == pytest.approx(np.mean(ark), rel=0.02)
+        assert m.point(0, 0.0, -current)[2] == pytest.approx(-m.point(0, 0.0, current)[2], rel=0.01)
+
+
+def test_linear_iron_gives_the_analytic_inductance(seed_design, seed_fem):
+    """With linear iron (mu_r 1e4), the analytic model's assumption, the field solution's L_d
+    and L_q equal the winding-function air-gap inductance plus the slot leakage (the analytic
+    L_d less its end winding, which 2D has not): an independent check of both. 5 %: the
+    slot-leakage permeance is a rectangular-slot formula for a slot with a shoe and a taper
+    (measured 0.3 %); with saturating steel the same mesh gives about 40 % less, the gap the
+    report explains."""
+    import dataclasses
+
+    from motor_design.fem.study import _Machine
+
+    m, e = seed_fem
+    lin = _Machine(m.mesh, dataclasses.replace(m.problem, curve=None, mu_iron=1e4), m.layout, m.turns, m.paths, m.theta_a)
+    half = 0.5 * e.i_max
+    psi0 = lin.solve(0)[2]
+    L_d = (lin.solve(0, -half, 0.0)[2][0] - psi0[0]) / -half
+    L_q = (lin.solve(0, 0.0, half)[2][1] - psi0[1]) / half
+    analytic = e.L_d - e.inductance.end_winding
+    assert L_d == pytest.approx(analytic, rel=0.05)
+    assert L_q == pytest.approx(analytic, rel=0.05)
+
+
+def test_design_motor_fem_writes_the_comparison(tmp_path, seed_spec_text):
+    """`design-motor --fem` (coarse sweeps, to keep the test's time): fem.json with each
+    compared quantity as {fem, analytic, rel_diff} in SI, the frame run_fem found (phase A's
+    axis 60 degrees electrical behind the d axis for this layout, from the star of slots:
+    coil 0 round tooth 1 at 60 degrees mechanical, 120 electrical, less the half-pitch of the
+    double layer), the seed's Table 3.14 machine beside Table 3.10, the report's section and
+    the figures; the torque against the current angle peaks at the q axis (an SPM) within one
+    angle step."""
+    import json
+
+    import yaml
+
+    from motor_design.cli import main
+
+    data = yaml.safe_load(seed_spec_text)
+    data["fem"] = {"no_load_positions": 12, "cogging_positions": 6, "current_angles": 7, "ripple_positions": 3,
+                   "map_points": 3, "map_positions": 1, "seed_reference": True}  # fmt: skip
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "out"
+    assert main([str(spec), "-o", str(out), "-q", "--fem"]) == 0
+    fem = json.loads((out / "fem.json").read_text())
+    for name, v in fem["compared"].items():
+        assert set(v) == {"fem", "analytic", "rel_diff"}, name
+        assert np.isfinite(v["fem"]) and np.isfinite(v["analytic"]), name
+    assert np.degrees(fem["no_load"]["theta_a"]) == pytest.approx(-60.0, abs=0.5)
+    assert fem["compared"]["torque_maxwell_vs_arkkio"]["rel_diff"] == pytest.approx(0.0, abs=0.02)
+    seed = fem["seed_table_3_14"]
+    assert seed["geometry"]["D_ro_mm"] == pytest.approx(72.0) and seed["geometry"]["D_so_mm"] == pytest.approx(144.0)
+    assert seed["psi_m"]["seed_table_3_10"] == 0.0281 and seed["L_d"]["seed_table_3_10"] == pytest.approx(25.5e-6)
+    for curve in fem["torque_angle"].values():
+        beta = np.degrees(curve["beta"])
+        assert abs(beta[int(np.argmax(curve["torque"]))]) <= 30.0 + 1e-9
+    report = (out / "report.md").read_text()
+    assert "## Finite-element check" in report and "Table 3.14 machine" in report
+    for fig in ("fem_field.png", "fem_no_load.png", "fem_torque.png", "fem_flux_maps.png"):
+        assert (out / fig).stat().st_size > 10_000 and f"]({fig})" in report

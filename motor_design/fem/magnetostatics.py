@@ -21,6 +21,7 @@ T^T K T a = T^T f.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,16 +31,9 @@ from scipy.sparse.linalg import splu
 
 from .mesh import SectorMesh
 
-__all__ = ["BHCurve", "M400_50A_BH", "MU_0", "Problem", "Solution", "solve", "rotor_points"]
+__all__ = ["element_areas", "steel_curve", "BHCurve", "M400_50A_BH", "MU_0", "Problem", "Solution", "solve", "rotor_points"]
 
 MU_0 = 4e-7 * np.pi
-
-# M400-50A at 50 Hz, 0/90 deg: polarisation J [T] against H [A/m], with saturation J_sat =
-# 2.0 T at H_sat = 50 kA/m. Source: Modelica Standard Library,
-# Magnetic.FluxTubes.Material.SoftMagnetic.RawData.M400_50A (B = J + mu_0 H).
-_M400_J = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0)
-_M400_H = (75, 84, 93, 104, 117, 134, 159, 199, 282, 505, 1284, 3343, 6787, 11712, 19044, 50e3)
-
 
 @dataclass(frozen=True)
 class BHCurve:
@@ -72,7 +66,30 @@ class BHCurve:
         return bb**2, nu
 
 
-M400_50A_BH = BHCurve(_M400_H, _M400_J, 1.0, "Modelica Standard Library, Magnetic.FluxTubes.Material.SoftMagnetic.RawData.M400_50A")
+def steel_curve(steel, stacking: float = 1.0) -> BHCurve:
+    """The B-H curve of a :class:`motor_design.materials.Steel` (its ``bh_H``, ``bh_J``)."""
+    if not steel.bh_H:
+        raise ValueError(f"steel {steel.name!r}: no magnetisation curve (bh_H, bh_J) for the finite-element check")
+    return BHCurve(tuple(steel.bh_H), tuple(steel.bh_J), float(stacking), steel.bh_source)
+
+
+def _m400():
+    from ..materials import STEELS
+
+    return steel_curve(STEELS["M400-50A"])
+
+
+M400_50A_BH = _m400()
+
+
+@functools.lru_cache(maxsize=8)
+def _reluctivity(curve: BHCurve):
+    return _Reluctivity(curve)
+
+
+def element_areas(mesh: SectorMesh) -> np.ndarray:
+    """The triangles' areas [m^2] (the same in every rotor position)."""
+    return _gradients(mesh.points, mesh.triangles)[2]
 
 
 class _Reluctivity:
@@ -201,7 +218,7 @@ def solve(mesh: SectorMesh, problem: Problem, current_density=None, position: in
     nu_lin[magnet] = 1 / (MU_0 * problem.mu_rec)
     if problem.curve is None:
         nu_lin[iron] = 1 / (MU_0 * problem.mu_iron)
-    rel = _Reluctivity(problem.curve) if problem.curve is not None else None
+    rel = _reluctivity(problem.curve) if problem.curve is not None else None
     br = _remanence(mesh, problem, p)
     # load: J v and nu_m B_rem . curl v, curl phi_i = (c_i, -b_i)
     f_e = np.zeros((3, n_t))
@@ -243,7 +260,7 @@ def solve(mesh: SectorMesh, problem: Problem, current_density=None, position: in
             k += (2 * dnu * area) * gb[:, None, :] * gb[None, :, :]
         K = sp.csr_matrix((k.ravel(), (rows, cols)), shape=(n, n))
         J = (Tt @ K @ T).tocsc()
-        da = splu(J).solve(-res)
+        da = splu(J, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}).solve(-res)
         step = 1.0
         norm0 = np.linalg.norm(res)
         while True:

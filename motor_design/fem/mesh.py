@@ -133,7 +133,7 @@ def _tooth(occ, geom: Geometry, angle: float) -> list[int]:
 
 
 def sector_mesh(geom: Geometry, size: float | None = None, gap_layers: int = 4, n_band: int | None = None,
-                slotless: bool = False) -> SectorMesh:  # fmt: skip
+                slotless: bool = False, whole: bool = False) -> SectorMesh:  # fmt: skip
     """Mesh the smallest symmetric sector of the machine ``geom``.
 
     ``size``: the element size in the iron and the slots [m] (default: a slot pitch / 12);
@@ -143,7 +143,7 @@ def sector_mesh(geom: Geometry, size: float | None = None, gap_layers: int = 4, 
     import gmsh
 
     p = geom.poles // 2
-    angle, sign = sector_angle(geom.slots, p)
+    angle, sign = (2 * np.pi, 1) if whole else sector_angle(geom.slots, p)
     size = float(size) if size is not None else geom.tau_s / 12
     h_gap = geom.g / max(int(gap_layers), 1)
     r_band = geom.R_ro + geom.g / 2

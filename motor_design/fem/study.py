@@ -47,7 +47,7 @@ class FEMSettings:
     ``workers``: processes for the maps (None: the machine's cores, at most 4)."""
 
     size: float | None = None
-    gap_layers: int = 3
+    gap_layers: int = 2  # the mesh-convergence study: within 0.1 % of 8 layers
     no_load_positions: int = 24
     cogging_positions: int = 24
     angles: int = 13

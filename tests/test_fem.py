@@ -15,6 +15,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from motor_design.fem import post
 from motor_design.fem.magnetostatics import MU_0, Problem, solve
@@ -75,32 +77,31 @@ def layered_field(radii, nu, p, b0, magnet_layer):
     return field
 
 
-@pytest.mark.parametrize("mu_iron", [1000.0, 50.0])
-def test_slotless_rotor_matches_the_closed_form(seed_design, mu_iron):
-    """B_r's fundamental on circles in the gap within 1 % of the closed form (linear iron of
-    relative permeability ``mu_iron``: 1000 a well-designed machine's unsaturated steel, 50 a
-    deeply saturated one, where the iron's reluctance counts). 1 % is the issue's bound; this
-    mesh (3 elements across the gap) gives 0.01 % and 0.03 %, and a magnet term with air's
-    reluctivity instead of the recoil permeability's fails it by 5 %."""
+@pytest.fixture(scope="module")
+def slotless(seed_design):
     g = dataclasses.replace(seed_design.geometry, alpha_m=1.0)
+    return g, sector_mesh(g, gap_layers=3, slotless=True)
+
+
+def _closed_form_error(g, mesh, mu_iron, mu_rec, b0):
+    """The largest relative difference of B_r's fundamental on two circles in the gap between
+    the field solution and the closed form."""
+    import matplotlib.tri as mtri
+
     p = g.poles // 2
-    b0 = 1.2
-    mesh = sector_mesh(g, gap_layers=3, slotless=True)
 
     def rem(x, y, _j):
         r = np.hypot(x, y)
         br = b0 * np.cos(p * np.arctan2(y, x))
         return np.array([br * x / r, br * y / r])
 
-    sol = solve(mesh, Problem(curve=None, mu_iron=mu_iron, mu_rec=1.05, b_rem_field=rem))
+    sol = solve(mesh, Problem(curve=None, mu_iron=mu_iron, mu_rec=mu_rec, b_rem_field=rem))
     radii = [0.0, g.R_ri, g.R_ro - g.l_m, g.R_ro, g.R_si, g.R_so]
-    nu = np.array([1 / mu_iron, 1 / mu_iron, 1 / 1.05, 1.0, 1 / mu_iron]) / MU_0
+    nu = np.array([1 / mu_iron, 1 / mu_iron, 1 / mu_rec, 1.0, 1 / mu_iron]) / MU_0
     field = layered_field(radii, nu, p, b0, magnet_layer=2)
-    import matplotlib.tri as mtri
-
+    worst = 0.0
     for rc in (g.R_ro + 0.25 * g.g, g.R_ro + 0.75 * g.g):
-        rotor_side = rc < mesh.r_band
-        keep = mesh.rotor[mesh.triangles].all(axis=0) == rotor_side
+        keep = mesh.rotor[mesh.triangles].all(axis=0) == (rc < mesh.r_band)
         used, inv = np.unique(mesh.triangles[:, keep], return_inverse=True)
         tri = mtri.Triangulation(sol.points[0, used], sol.points[1, used], inv.reshape(3, -1).T)
         th = (np.arange(2000) + 0.5) / 2000 * mesh.angle
@@ -108,7 +109,28 @@ def test_slotless_rotor_matches_the_closed_form(seed_design, mu_iron):
         br = sol.B[0, e] * np.cos(th) + sol.B[1, e] * np.sin(th)
         fem = 2 * np.mean(br * np.cos(p * th))  # the fundamental's amplitude over whole periods
         ref = p / rc * field(rc)[0]
-        assert fem == pytest.approx(ref, rel=0.01), (rc, fem, ref)
+        worst = max(worst, abs(fem / ref - 1))
+    return worst
+
+
+@pytest.mark.parametrize("mu_iron", [1000.0, 50.0])
+def test_slotless_rotor_matches_the_closed_form(slotless, mu_iron):
+    """B_r's fundamental on circles in the gap within 1 % of the closed form (linear iron of
+    relative permeability ``mu_iron``: 1000 a well-designed machine's unsaturated steel, 50 a
+    deeply saturated one, where the iron's reluctance counts). 1 % is the issue's bound; this
+    mesh (3 elements across the gap) gives 0.01 % and 0.03 %, and a magnet term with air's
+    reluctivity instead of the recoil permeability's fails it by 5 %."""
+    g, mesh = slotless
+    assert _closed_form_error(g, mesh, mu_iron, 1.05, 1.2) < 0.01
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(log_mu=st.floats(np.log(3.0), np.log(1e5)), mu_rec=st.floats(1.0, 1.3), b0=st.floats(-1.5, 1.5).filter(lambda b: abs(b) > 0.05))
+def test_slotless_closed_form_over_random_materials(slotless, log_mu, mu_rec, b0):
+    """The same over random linear iron (mu_r 3 ... 1e5), recoil permeability and remanence
+    of either sign: within 1 %."""
+    g, mesh = slotless
+    assert _closed_form_error(g, mesh, float(np.exp(log_mu)), mu_rec, b0) < 0.01
 
 
 # --------------------------------------------------------------------------- the machine

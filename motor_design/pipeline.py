@@ -459,15 +459,16 @@ def fem_stage(spec: Spec, win: WindingStage, progress: Callable[[str], None] = _
     res = run_fem(win.geometry, win.layout, e.turns_per_coil, e.parallel_paths, win.inputs.magnet, curve, e.i_max, e.i_cont,
                   st, f.magnet_temperature_C, progress=lambda what: progress(f"fem: {what}"))  # fmt: skip
     ind, mp = res.inductance, res.maps
+    L_2d = e.L_d - e.inductance.end_winding  # the analytic inductance less its end winding, which 2D has not
     cmp = {
         "psi_m": compared(res.psi_m, e.psi_m),
-        "L_d_incremental": compared(ind["L_d_incremental_zero"], e.L_d),
-        "L_q_incremental": compared(ind["L_q_incremental_zero"], e.L_q),
-        "L_d_apparent_peak_current": compared(ind["L_d_apparent_peak"], e.L_d),
-        "L_q_apparent_peak_current": compared(ind["L_q_apparent_peak"], e.L_q),
-        # linear iron: the analytic model's own assumption, without the end winding (2D)
+        "L_d_incremental": compared(ind["L_d_incremental_zero"], L_2d),
+        "L_q_incremental": compared(ind["L_q_incremental_zero"], L_2d),
+        "L_d_apparent_peak_current": compared(ind["L_d_apparent_peak"], L_2d),
+        "L_q_apparent_peak_current": compared(ind["L_q_apparent_peak"], L_2d),
+        # linear iron: the analytic model's own assumption
         "psi_m_linear_iron": compared(ind["linear_iron"]["psi_m"], e.psi_m),
-        "L_d_linear_iron": compared(ind["linear_iron"]["L_d"], e.L_d - e.inductance.end_winding),
+        "L_d_linear_iron": compared(ind["linear_iron"]["L_d"], L_2d),
         "torque_peak_current": compared(res.ripple["mean"], e.torque_dq_peak),
         "torque_continuous_current": compared(float(np.max(res.torque_angle[float(e.i_cont)]["torque"])),
                                               1.5 * e.pole_pairs * e.psi_m * e.i_cont),

@@ -425,10 +425,17 @@ class FemSpec(_Model):
     cogging_positions: int = Field(24, ge=4, le=720, description="Rotor positions over a cogging period.")
     current_angles: int = Field(13, ge=3, le=181, description="Current angles from -90 to 90 degrees (the torque curves).")
     ripple_positions: int = Field(12, ge=2, le=360, description="Rotor positions over a sixth of an electrical period (the ripple).")
-    map_points: int = Field(11, ge=3, le=41, description="Currents per axis of the flux-linkage maps.")
+    map_points: int = Field(11, ge=3, le=41, description="Currents per axis of the flux-linkage maps (odd: i_q = 0 on the grid).")
     map_positions: int = Field(2, ge=1, le=24, description="Rotor positions averaged per map point.")
     magnet_temperature_C: float = Field(20.0, ge=-40, le=250, description="Magnet temperature of the field solution (the analytic psi_m is at 20 degC).")
     seed_reference: bool = Field(False, description="Also solve the seed's Table 3.14 geometry and compare with its Table 3.10.")
+
+    @field_validator("map_points")
+    @classmethod
+    def _odd(cls, v: int) -> int:
+        if v % 2 == 0:
+            raise ValueError("must be odd (i_q = 0 on the grid)")
+        return v
 
 
 class Spec(_Model):

@@ -289,3 +289,11 @@ def test_design_motor_fem_writes_the_comparison(tmp_path, seed_spec_text):
     assert "## Finite-element check" in report and "Table 3.14 machine" in report
     for fig in ("fem_field.png", "fem_no_load.png", "fem_torque.png", "fem_flux_maps.png"):
         assert (out / fig).stat().st_size > 10_000 and f"]({fig})" in report
+
+
+def test_a_solve_that_does_not_converge_is_no_result(seed_fem):
+    """Newton stopped before it converges (one iteration of a saturated machine) raises,
+    naming the position, rather than handing back a field that is not a solution."""
+    m, e = seed_fem
+    with pytest.raises(RuntimeError, match="did not converge at rotor position 3"):
+        solve(m.mesh, m.problem, position=3, max_iter=1)

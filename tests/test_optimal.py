@@ -11,7 +11,7 @@ import pytest
 from p4base.cycles import DriveCycle, load_cycle
 from vehicle.kernel.layout import _X
 from vehicle.model import simulate
-from vehicle.optimal.dp import reference_states, solve
+from vehicle.optimal.dp import THERMAL_LEVELS, reference_states, solve
 from vehicle.optimal.study import SOC_RANGE, SOC_TOLERANCE, _compare, tune_ecms
 from vehicle.run import resample
 from vehicle.spec import build_configs, build_plant
@@ -98,35 +98,31 @@ def test_no_strategy_beats_the_dp_at_its_own_final_soc(car, wltc_low, dp_low):
 
 
 STANDARD = ("nedc", "wltc_class3b", "ftp75", "artemis")
-# (cycle, the seed's motor derating): on the FTP-75 and the Artemis the winding, fed the loss
-# its K was identified for (issue 12), reaches the seed's 110-130 degC derating, and the DP,
-# whose states are SoC and the engine's on-time (the temperatures come from the reference
-# run), is then no optimum: it heats the machine to 77-80 K of rise where the Simple Hybrid
-# stays at 65 and loses the regeneration the derating takes (Artemis 6.335 against 6.132
-# l/100 km; the winding as a DP state is issue 18's open item). There the claim is checked
-# with the derating out of reach, where the DP's state is complete.
-CASES = [("nedc", True), ("wltc_class3b", True), ("ftp75", False), ("artemis", False)]
+# (cycle, SoC grid step): the shipped 0.1 % on the NEDC and the WLTC; on the FTP-75 and the
+# Artemis, where the winding reaches the seed's 110-130 degC derating and the winding's rise
+# becomes the DP's third state (11 levels, about 11 times the work), 0.2 % to keep the test's
+# time (the command's default 0.1 % is measured by `p4-vehicle optimal`; from 0.2 % to 0.1 %
+# the other cycles' DP fuel moved 0.16-0.50 %, and the claim holds at both)
+CASES = [("nedc", 0.001), ("wltc_class3b", 0.001), ("ftp75", 0.002), ("artemis", 0.002)]
 
 
-@pytest.mark.parametrize("cycle, derating", CASES, ids=[c for c, _ in CASES])
-def test_the_dp_is_the_least_fuel_on_the_standard_cycles(car, cycle, derating):
+@pytest.mark.parametrize("cycle, soc_step", CASES, ids=[c for c, _ in CASES])
+def test_the_dp_is_the_least_fuel_on_the_standard_cycles(car, cycle, soc_step):
     """Issue 18's "Done when", on the command's own path (``study._compare``, 1 s step, the
-    default 0.1 % SoC grid):
+    seed's motor derating):
 
     - the DP's SoC-corrected fuel is at or below the conventional car's, the Simple Hybrid's
       and ECMS's (a DP that a rule beats is wrong), on each standard cycle, with no margin;
-    - its optimum replayed open loop through the forward model burns the DP's own cost (the
-      cost-to-go at SoC0) within 0.5 %, and ends within the charge-sustaining band;
+    - its optimum replayed through the forward model burns the DP's own cost (the cost-to-go
+      at SoC0) within 0.5 %, and ends within the charge-sustaining band;
     - on the NEDC, halving the grid step (0.05 %) changes the DP's fuel by less than 0.5 %.
       The NEDC is the cycle that converges slowest (its long low-power electric stretches move
       the SoC by less than a grid step a second: from 0.2 % to 0.1 % it moved 0.50 %, the
-      others 0.16-0.35 %), so it is the one checked here; `p4-vehicle optimal` reports all four."""
-    spec, _ = car
-    if not derating:
-        spec = spec.model_copy(update={"ems": spec.ems.model_copy(update={"motor_temperature": (300.0, 320.0)})})
-    plant = build_plant(spec)
-    n_soc = int(round((SOC_RANGE[1] - SOC_RANGE[0]) / 0.001)) + 1
-    _, res, tr, own, conv = _compare(plant, spec, cycle, DT, n_soc, 0.001, cycle == "nedc")
+      others 0.16-0.35 %), so it is the one checked here; `p4-vehicle optimal` reports all four.
+    - where the winding reaches the derating, the DP carries its rise as a state."""
+    spec, plant = car
+    n_soc = int(round((SOC_RANGE[1] - SOC_RANGE[0]) / soc_step)) + 1
+    _, res, tr, own, conv = _compare(plant, spec, cycle, DT, n_soc, soc_step, cycle == "nedc")
     best = res["dp"]["fuel_soc_corrected_l_100km"]
     for s in ("conventional", "simple_hybrid", "ecms"):
         assert best <= res[s]["fuel_soc_corrected_l_100km"], s
@@ -134,6 +130,8 @@ def test_the_dp_is_the_least_fuel_on_the_standard_cycles(car, cycle, derating):
     assert res["dp"]["soc_final"] >= spec.battery.soc_initial - SOC_TOLERANCE
     if cycle == "nedc":
         assert abs(conv["rel"]) < 0.005, conv
+    if cycle in ("ftp75", "artemis"):
+        assert own["rise_levels"] == THERMAL_LEVELS
 
 
 def test_the_reference_states_are_the_forward_run(car, wltc_low):

@@ -48,6 +48,7 @@ BAD = [
     ("continuous J", dict(section="motor", key="current_density_continuous_A_mm2", value=30), "current_density_continuous_A_mm2 = 30 must not exceed"),
     ("fem layers", dict(section="fem", key="gap_layers", value=0), "fem.gap_layers = 0: Input should be greater than or equal to 1"),
     ("fem mesh", dict(section="fem", key="mesh_size_mm", value=float("nan")), "fem.mesh_size_mm"),
+    ("fem map points", dict(section="fem", key="map_points", value=4), "fem.map_points = 4"),
 ]
 
 

@@ -165,6 +165,8 @@ def _constraints(mesh: SectorMesh, position: int) -> sp.csr_matrix:
         owner, sign = owner[owner], sign * sign[owner]
     fixed = np.zeros(n, bool)
     fixed[mesh.outer] = True
+    if mesh.sign < 0:  # an anti-periodic sector's centre is its own image: A(0) = -A(0) = 0
+        fixed[np.hypot(*mesh.points) < 1e-12 * mesh.geometry.R_so] = True
     fixed |= fixed[owner]
     free = np.unique(owner[~fixed])
     col = -np.ones(n, int)
@@ -274,4 +276,7 @@ def solve(mesh: SectorMesh, problem: Problem, current_density=None, position: in
         A, gx, gy, nu, dnu, res = A_new, gx_n, gy_n, nu_n, dnu_n, res_new
         if rel is None or np.linalg.norm(res) < tol * scale:
             break
+    if rel is not None and np.linalg.norm(res) > 1e-6 * scale:
+        raise RuntimeError(f"magnetostatics: Newton did not converge at rotor position {position} "
+                           f"(relative residual {np.linalg.norm(res) / scale:.1e} after {it} iterations)")  # fmt: skip
     return Solution(A, np.array([gy, -gx]), p, area, int(position), it, float(np.linalg.norm(res) / scale))

@@ -251,16 +251,6 @@ def sector_mesh(geom: Geometry, size: float | None = None, gap_layers: int = 4, 
     return _finish(pts, tri, region, regions, geom, angle, sign, r_band, n_band, full)
 
 
-def _band_segments(n_target: int, cuts, angle: float) -> int:
-    """The least number of equal interface segments, at least ``n_target``, that puts a node on
-    every angle in ``cuts`` (where the interface circle is split)."""
-    for n in range(max(int(n_target), 1), 100 * max(int(n_target), 1)):
-        f = cuts / (angle / n)
-        if np.all(np.abs(f - np.round(f)) < 1e-6):
-            return n
-    raise RuntimeError(f"sector_mesh: no interface segmentation fits the cuts at {np.degrees(cuts)} deg")
-
-
 def _classify(section, pts, tri, r_band: float):
     """The region of one meshed fragment: the region that most of its triangles' centroids
     fall in, among the cross-section's polygons (256-gons for the arcs, within 1 um of them

@@ -56,13 +56,15 @@ def fem_markdown(stage) -> str:
          f"{np.degrees(m.band_step):.3f} deg; M400-50A by its B-H curve, the magnets by their recoil line. "
          f"One nonlinear solve: {r.timings.get('solve_s', float('nan')):.2f} s; the flux maps "
          f"({r.maps['psi_d'].shape[0]} x {r.maps['psi_d'].shape[1]} currents): {r.timings.get('maps_s', float('nan')):.0f} s.", "",
+         "Inductances beside the analytic L_d = L_q less its end winding (which a 2D field has not); torques at the "
+         "best current angle, each the mean over rotor positions across the ripple's period.", "",
          "| quantity | field solution | analytic | difference |", "|---|---|---|---|"]  # fmt: skip
     names = {"psi_m": ("psi_m [mWb]", 1e3), "L_d_incremental": ("L_d incremental, no load [uH]", 1e6),
              "L_q_incremental": ("L_q incremental, no load [uH]", 1e6),
              "L_d_apparent_peak_current": ("L_d apparent at i_d = -i_max [uH]", 1e6),
              "L_q_apparent_peak_current": ("L_q apparent at i_q = i_max [uH]", 1e6),
              "psi_m_linear_iron": ("psi_m, linear iron [mWb]", 1e3),
-             "L_d_linear_iron": ("L_d, linear iron (analytic without end winding) [uH]", 1e6),
+             "L_d_linear_iron": ("L_d, linear iron [uH]", 1e6),
              "torque_peak_current": ("torque at i_max, best angle (mean) [N m]", 1.0),
              "torque_continuous_current": ("torque at i_cont, best angle [N m]", 1.0),
              "torque_maxwell_vs_arkkio": ("Maxwell stress against Arkkio at i_max [N m]", 1.0),
@@ -77,8 +79,8 @@ def fem_markdown(stage) -> str:
           f"{r.ripple['peak_to_peak']:.2f} N m ({100 * r.ripple['peak_to_peak'] / max(abs(r.ripple['mean']), 1e-12):.1f} % of the mean) "
           f"at a current angle of {np.degrees(r.ripple['beta']):.0f} deg.",
           "- Why they differ: the analytic psi_m is the linear magnetic circuit's (eq 3.35, the iron infinitely "
-          "permeable) and its L_d the winding-function air-gap term, a slot-leakage permeance and the end winding (absent "
-          "in 2D). With linear iron (mu_r 1e4) the field solution gives "
+          "permeable) and its L_d the winding-function air-gap term and a slot-leakage permeance (and the end winding, "
+          "left out here). With linear iron (mu_r 1e4) the field solution gives "
           f"L_d {100 * c['L_d_linear_iron']['rel_diff']:+.1f} % and psi_m {100 * c['psi_m_linear_iron']['rel_diff']:+.1f} % "
           "from them (psi_m: the slot openings and the magnets' edge leakage): the rest of the gap is the steel's "
           "saturation, the teeth and back iron the magnetic circuit sizes to B_max (and above it once the magnet is "

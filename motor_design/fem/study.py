@@ -56,6 +56,10 @@ class FEMSettings:
     map_positions: int = 2
     workers: int | None = None
 
+    def __post_init__(self):
+        if self.map_points % 2 == 0:
+            raise ValueError(f"fem.map_points = {self.map_points}: must be odd (i_q = 0 on the grid)")
+
 
 @dataclass(eq=False)
 class FEMResult:
@@ -169,7 +173,8 @@ def run_fem(geom, layout, turns_per_coil: int, parallel_paths: int, magnet, curv
                            "(the winding's phase sequence against the rotor's counter-clockwise turn)")
     # the EMF is d psi / dt: its h-th harmonic is h times psi's (the sweep covers one period)
     spec_psi = np.abs(np.fft.rfft(psi_abc[:, 0]))
-    emf_h = {int(h): float(h * spec_psi[h] / spec_psi[1]) for h in range(2, min(len(spec_psi), 14))}
+    # below the sampling's Nyquist order only (24 positions: up to the 11th; higher orders alias)
+    emf_h = {int(h): float(h * spec_psi[h] / spec_psi[1]) for h in range(2, (len(pos) + 1) // 2)}
     # cogging over one cogging period
     say("cogging")
     period = 2 * np.pi / math.lcm(geom.slots, geom.poles)
@@ -180,17 +185,22 @@ def run_fem(geom, layout, turns_per_coil: int, parallel_paths: int, magnet, curv
         a0 = sol.A
         cog.append(post.torque_arkkio(mesh, sol))
     cog = np.array(cog)
-    # torque against the current angle (i_d = -I sin beta, i_q = I cos beta) at position 0
+    # torque against the current angle (i_d = -I sin beta, i_q = I cos beta), each the mean
+    # over the map positions (a single position would carry its share of the ripple)
     say("torque against the current angle")
+    mpos = [int(k) for k in _whole_steps(mesh, 2 * np.pi / p / 6, settings.map_positions)]
     betas = np.linspace(-np.pi / 2, np.pi / 2, settings.angles)
     curves = {}
     for current in (i_cont, i_peak):
-        t, a0 = [], None
+        t, a0 = [], {}
         for b in betas:
-            sol, _, tq = m.point(0, -current * np.sin(b), current * np.cos(b), a0)
-            a0 = sol.A
-            t.append(tq)
-        curves[float(current)] = {"beta": betas, "torque": np.array(t)}
+            acc = 0.0
+            for k in mpos:
+                sol, _, tq = m.point(k, -current * np.sin(b), current * np.cos(b), a0.get(k))
+                a0[k] = sol.A
+                acc += tq
+            t.append(acc / len(mpos))
+        curves[float(current)] = {"beta": betas, "torque": np.array(t), "positions": mpos}
     b_best = float(betas[int(np.argmax(curves[float(i_peak)]["torque"]))])
     # ripple at the peak current's best angle
     say("torque ripple")
@@ -210,8 +220,7 @@ def run_fem(geom, layout, turns_per_coil: int, parallel_paths: int, magnet, curv
     t0 = time.perf_counter()
     n = settings.map_points
     i_d = np.linspace(-i_peak, 0.0, n)
-    i_q = np.linspace(-i_peak, i_peak, n)
-    mpos = [int(k) for k in _whole_steps(mesh, 2 * np.pi / p / 6, settings.map_positions)]
+    i_q = np.linspace(-i_peak, i_peak, n)  # n odd: i_q = 0 is a grid line
     jobs = [(m, mpos, float(d), i_q) for d in i_d]
     workers = settings.workers or min(os.cpu_count() or 1, 4)
     if workers > 1:
@@ -226,11 +235,12 @@ def run_fem(geom, layout, turns_per_coil: int, parallel_paths: int, magnet, curv
     t_dq = 1.5 * p * (psi_d * Q - psi_q * D)
     maps = {"i_d": i_d, "i_q": i_q, "psi_d": psi_d, "psi_q": psi_q, "torque_arkkio": t_ark, "torque_dq": t_dq,
             "positions": mpos}  # fmt: skip
-    j0 = n // 2  # i_q = 0
+    j0 = int(np.argmin(np.abs(i_q)))
+    assert i_q[j0] == 0.0, "an odd number of map points puts i_q = 0 on the grid"
     psi_d0 = psi_d[-1, j0]  # i_d = i_q = 0: the maps' own psi_m (averaged positions)
     L_d_app = float((psi_d[0, j0] - psi_d0) / i_d[0])
     L_q_app = float(psi_q[-1, -1] / i_q[-1])
-    dpsi_d = np.gradient(psi_d, i_d, axis=0)
+    dpsi_d = np.gradient(psi_d, i_d, axis=0, edge_order=2)  # at i_d = 0 (the grid's edge): second order
     dpsi_q = np.gradient(psi_q, i_q, axis=1)
     # the same machine with linear iron (mu_r 1e4): what the analytic model assumes, so the
     # gap between the two is the steel's saturation
@@ -266,8 +276,9 @@ def _band_segments(geom, layout, settings: FEMSettings) -> int:
         # n_band must be a multiple of count * angle / span (an integer for these spans)
         f = count * angle / span
         fi = int(round(f))
-        if abs(f - fi) > 1e-9:
-            continue
+        if abs(f - fi) > 1e-9 or fi < 1:
+            raise ValueError(f"{count} rotor positions over {np.degrees(span):g} deg do not fall on whole steps of the "
+                             f"{np.degrees(angle):g}-deg sector's interface")  # fmt: skip
         base = math.lcm(base, fi)
     return int(math.ceil(target / base) * base)
 

@@ -28,6 +28,10 @@ def _data(study: OptimalStudy) -> dict:
     return {**out, "meta": meta, **({"capacity_sweep_Ah": sweep} if sweep else {})}
 
 
+def _winding_dp(study: OptimalStudy, cycle: str) -> float:
+    return float(study.results[cycle]["dp"].get("winding_max_C", np.nan))
+
+
 def _markdown(study: OptimalStudy) -> str:
     L = [f"# {study.spec_name}: how far the rules are from the optimum", "",
          (f"Every strategy on the same forward model at a {study.dt:g} s step; the DP's optimum is replayed through it "
@@ -45,14 +49,12 @@ def _markdown(study: OptimalStudy) -> str:
             L.append(f"| {c} | {_LABEL[s]} | {x['fuel_l_100km']:.3f} | {x['fuel_soc_corrected_l_100km']:.3f} | {gap:+.1f} % | "
                      f"{100 * x['soc_final']:.1f} % | {x['runtime_s']:.2f} |")  # fmt: skip
         beaten = [s for s in STRATEGIES if s != "dp" and r[s]["fuel_soc_corrected_l_100km"] < best]
-        hot = r["dp"].get("winding_max_C", -np.inf) >= study.motor_derating_C[0]
-        if beaten and hot:
-            findings.append(f"- **{c}: {', '.join(_LABEL[s] for s in beaten)} below the DP on SoC-corrected fuel**: the DP's "
-                            f"run heats the winding to {r['dp']['winding_max_C']:.0f} degC, into the motor derating (from "
-                            f"{study.motor_derating_C[0]:g} degC), where the rules keep it at "
-                            f"{max(r[s].get('winding_max_C', np.nan) for s in beaten):.0f} degC. The DP's states are the SoC and "
-                            "the engine's on-time, the temperatures come from the reference run: with the derating acting it is "
-                            "not the optimum (the winding as a DP state is not built).")  # fmt: skip
+        thermal = study.dp_own.get(c, {}).get("rise_levels", 1) > 1
+        if beaten and thermal:
+            findings.append(f"- **{c}: {', '.join(_LABEL[s] for s in beaten)} below the DP on SoC-corrected fuel**: the DP "
+                            "carried the winding's rise as a state (the derating acts); its rise grid is too coarse for "
+                            "this cycle, or the correction's credit for a rule's net charge is worth more than the DP's "
+                            "charge-sustaining optimum can reach: compare at equal final SoC.")  # fmt: skip
         elif beaten:
             findings.append(f"- **{c}: {', '.join(_LABEL[s] for s in beaten)} below the DP on SoC-corrected fuel**: the "
                             "correction values the Simple Hybrid's net discharge at the engine's marginal cost, which a "
@@ -62,6 +64,9 @@ def _markdown(study: OptimalStudy) -> str:
         own = study.dp_own[c]
         line = (f"- {c}: replayed fuel {1e3 * own['replay_kg']:.1f} g against the DP's own cost {1e3 * own['cost_kg']:.1f} g "
                 f"({100 * own['rel']:+.2f} %)")  # fmt: skip
+        if own.get("rise_levels", 1) > 1:
+            line += (f"; the winding reached the motor derating (DP run {_winding_dp(study, c):.0f} degC, derating from "
+                     f"{study.motor_derating_C[0]:g} degC): its rise was the DP's third state on {own['rise_levels']} levels")
         if c in study.convergence:
             cv = study.convergence[c]
             line += (f"; halving the SoC grid step (to {100 * study.soc_step / 2:g} %) changes the DP's fuel by {100 * cv['rel']:+.2f} % (its value, with the "

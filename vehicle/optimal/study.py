@@ -107,7 +107,8 @@ def _compare(plant, spec, name, dt, n_soc, soc_step, convergence, progress=None,
     rep = simulate(plant, pres, v, grade=grade, dt=dt, record=True, split=dp.split)
     res["dp"] = _numbers(plant, rep.energy, rep.final, 0, rep.energy["distance"][0], dp_time)
     tr["dp"] = {f: rep.trace[f][0] for f in fields}
-    own = {"cost_kg": dp.cost, "replay_kg": float(rep.energy["fuel_mass"][0]), "rel": float(rep.energy["fuel_mass"][0] / dp.cost - 1)}
+    own = {"cost_kg": dp.cost, "replay_kg": float(rep.energy["fuel_mass"][0]), "rel": float(rep.energy["fuel_mass"][0] / dp.cost - 1),
+           "rise_levels": int(dp.rise_grid.size)}  # fmt: skip
     conv = {}
     if convergence:  # the grid's own step against half of it (the finer grid holds every point of the coarser)
         fine = solve(plant, pres, v, grade, dt, np.linspace(grid[0], grid[-1], 2 * n_soc - 1), tolerance=SOC_TOLERANCE,

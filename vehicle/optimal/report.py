@@ -79,9 +79,10 @@ def _markdown(study: OptimalStudy) -> str:
         for ah, res in study.capacity.items():
             for c, r in res.items():
                 L.append(f"| {ah:g} | {c} | " + " | ".join(f"{r[s]['fuel_soc_corrected_l_100km']:.3f}" for s in STRATEGIES) + " |")
-    L += ["", ("The DP (vehicle/optimal/dp.py): state SoC and the engine's on-time, controls pure electric or the engine "
+    L += ["", ("The DP (vehicle/optimal/dp.py): state SoC and the engine's on-time (and the winding's rise where the motor "
+               "derating acts, see Checks), controls pure electric or the engine "
                "with the P4 at one of 18 torques, each stage one step of the forward kernel; the Simple Hybrid's run gives "
-               "the other states (gear, temperatures); braking is regeneration first for every strategy. Its optimum is the "
+               "the other states (gear, the other temperatures); braking is regeneration first for every strategy. Its optimum is the "
                "best this car can do with these rules for braking and shifting, not a bound over every possible gearbox."), ""]  # fmt: skip
     return "\n".join(L) + "\n"
 

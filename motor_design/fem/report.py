@@ -95,8 +95,13 @@ def fem_markdown(stage) -> str:
               f"| L_d [uH], amplitude-invariant | {1e6 * s['L_d']['fem']:.1f} | {1e6 * s['L_d']['analytic']:.1f} | "
               f"{1e6 * s['L_d']['seed_table_3_10']:.1f} (17 in the seed's power-invariant frame, x 3/2) |", "",
               f"The field solution's psi_m is {100 * s['psi_m']['rel_diff']:+.1f} % from the magnetic circuit and "
-              f"{100 * s['psi_m']['rel_diff_seed']:+.1f} % from the seed's; its L_d {100 * s['L_d']['rel_diff']:+.1f} % from the "
-              f"analytic and {100 * s['L_d']['rel_diff_seed']:+.1f} % from the seed's."]  # fmt: skip
+              f"{100 * s['psi_m']['rel_diff_seed']:+.1f} % from the seed's; its L_d (incremental about no load, between "
+              f"-i_max/2 and +i_max/2) {100 * s['L_d']['rel_diff']:+.1f} % from the analytic (less its end winding) and "
+              f"{100 * s['L_d']['rel_diff_seed']:+.1f} % from the seed's. Against the analytic the gap is the steel's "
+              "saturation, as above. Against the seed: its COMSOL model's magnet length, slot and shoe shape and steel "
+              "curve are not given (this machine takes the spec's shoe, slot opening and M400-50A, and eq 3.88's magnet), "
+              "and its L_d depends on the frame: read as power-invariant (seed-guide erratum 7) it is 25.5 uH in "
+              "this frame, read as it stands 17 uH, and the field solution lies between the two."]  # fmt: skip
     return "\n".join(L) + "\n"
 
 

@@ -330,8 +330,10 @@ def seed_table_3_14(inputs, layout, conductor, args: dict, curve: BHCurve, setti
                      "l_m_mm": 1e3 * geom.l_m, "turns_per_coil": 2},
         "psi_m": {"fem": float(abs(c1)), "analytic": float(e.psi_m), "seed_table_3_10": SEED_TABLE_3_10["psi_m"],
                   "rel_diff": float(abs(c1) / e.psi_m - 1), "rel_diff_seed": float(abs(c1) / SEED_TABLE_3_10["psi_m"] - 1)},
-        "L_d": {"fem": float(L_d), "analytic": float(e.L_d), "seed_table_3_10": seed_L,
-                "seed_table_3_10_seed_frame": SEED_TABLE_3_10["L_d_seed_frame"], "rel_diff": float(L_d / e.L_d - 1),
+        # the analytic less its end winding, which the 2D field has not
+        "L_d": {"fem": float(L_d), "analytic": float(e.L_d - e.inductance.end_winding), "seed_table_3_10": seed_L,
+                "seed_table_3_10_seed_frame": SEED_TABLE_3_10["L_d_seed_frame"],
+                "rel_diff": float(L_d / (e.L_d - e.inductance.end_winding) - 1),
                 "rel_diff_seed": float(L_d / seed_L - 1),
                 "analytic_parts": {k: float(v) for k, v in dataclasses.asdict(e.inductance).items()}},
     }  # fmt: skip

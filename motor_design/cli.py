@@ -109,6 +109,9 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         spec, text = load_spec(args.spec)
+        if args.fem and hasattr(spec, "machine"):
+            raise SpecError(f"--fem: {args.spec} gives a machine by its parameters (machine:), which has no cross-section "
+                            "to solve; the finite-element check needs a design spec (vehicle, duty, motor)")  # fmt: skip
         out_dir = Path(args.output) if args.output else default_output(args.spec)
         if out_dir.exists() and not out_dir.is_dir():
             raise SpecError(f"-o {out_dir}: exists and is not a folder")

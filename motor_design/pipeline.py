@@ -35,7 +35,7 @@ from .parameters import (
     ElectricalParameters, electrical_parameters, magnet_eddy_loss, optimise_magnet_length, turns_for_base_speed,
 )  # fmt: skip
 from .requirements import CycleDemand, Requirements, derive_requirements
-from .sizing import Geometry, SizingInputs, size_rotor, sizing_inputs_from_spec
+from .sizing import DesignError, Geometry, SizingInputs, size_rotor, sizing_inputs_from_spec
 from .spec import MachineSpec, Spec
 from .winding import WindingLayout
 
@@ -455,9 +455,12 @@ def fem_stage(spec: Spec, win: WindingStage, progress: Callable[[str], None] = _
     st = FEMSettings(size=f.mesh_size, gap_layers=f.gap_layers, no_load_positions=f.no_load_positions,
                      cogging_positions=f.cogging_positions, angles=f.current_angles, ripple_positions=f.ripple_positions,
                      map_points=f.map_points, map_positions=f.map_positions)  # fmt: skip
-    curve = steel_curve(m.steel_material(), win.inputs.stacking_factor)
-    res = run_fem(win.geometry, win.layout, e.turns_per_coil, e.parallel_paths, win.inputs.magnet, curve, e.i_max, e.i_cont,
-                  st, f.magnet_temperature_C, progress=lambda what: progress(f"fem: {what}"))  # fmt: skip
+    try:
+        curve = steel_curve(m.steel_material(), win.inputs.stacking_factor)
+        res = run_fem(win.geometry, win.layout, e.turns_per_coil, e.parallel_paths, win.inputs.magnet, curve, e.i_max,
+                      e.i_cont, st, f.magnet_temperature_C, progress=lambda what: progress(f"fem: {what}"))  # fmt: skip
+    except (ValueError, RuntimeError) as exc:  # a setting the machine cannot take, a solve that did not converge
+        raise DesignError(f"fem: {exc}") from exc
     ind, mp = res.inductance, res.maps
     L_2d = e.L_d - e.inductance.end_winding  # the analytic inductance less its end winding, which 2D has not
     cmp = {
@@ -479,8 +482,11 @@ def fem_stage(spec: Spec, win: WindingStage, progress: Callable[[str], None] = _
     if f.seed_reference:
         args = dict(current_density_peak=m.current_density_peak, current_density_continuous=m.current_density_continuous,
                     V_max=spec.supply.phase_voltage_peak, temperature_C=m.resistance_temperature_C)  # fmt: skip
-        seed = seed_table_3_14(win.inputs, win.layout, m.conductor_material(), args, curve, st,
-                               progress=lambda what: progress(f"fem: {what}"))  # fmt: skip
+        try:
+            seed = seed_table_3_14(win.inputs, win.layout, m.conductor_material(), args, curve, st,
+                                   progress=lambda what: progress(f"fem: {what}"))  # fmt: skip
+        except (ValueError, RuntimeError) as exc:
+            raise DesignError(f"fem.seed_reference: {exc}") from exc
     return FemStage(res, cmp, seed)
 
 

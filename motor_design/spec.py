@@ -417,8 +417,8 @@ class FemSpec(_Model):
 
     enabled: bool = False
     mesh_size: Millimetre | None = Field(
-        None, alias="mesh_size_mm", gt=0, le=50,
-        description="Element size in the iron and the slots; default: a slot pitch / 12.",
+        None, alias="mesh_size_mm", ge=0.1, le=50,
+        description="Element size in the iron and the slots; default: a slot pitch / 12 (the gap's is the gap / gap_layers).",
     )  # fmt: skip
     gap_layers: int = Field(2, ge=1, le=12, description="Elements across the air gap (the mesh-convergence study: 2 is within 0.1 % of 8).")
     no_load_positions: int = Field(24, ge=6, le=720, description="Rotor positions over an electrical period, no load.")

@@ -297,3 +297,28 @@ def test_a_solve_that_does_not_converge_is_no_result(seed_fem):
     m, e = seed_fem
     with pytest.raises(RuntimeError, match="did not converge at rotor position 3"):
         solve(m.mesh, m.problem, position=3, max_iter=1)
+
+
+def test_fem_settings_the_machine_cannot_take_are_one_line_exit_2(tmp_path, capsys):
+    """The 12-slot/10-pole machine's 180-degree sector holds 2.5 electrical periods: 25
+    no-load positions per period do not fall on whole interface steps. `design-motor --fem`
+    says so in one line naming the section, exit 2, and writes nothing; --fem on a machine
+    given by its parameters (no cross-section) likewise."""
+    import yaml
+
+    from motor_design.cli import main
+
+    data = yaml.safe_load((EXAMPLES / "p4_400V_12s10p.yaml").read_text())
+    data["fem"] = {"no_load_positions": 25}
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump(data, sort_keys=False).replace("from: vehicle/", f"from: {EXAMPLES}/vehicle/"))
+    out = tmp_path / "out"
+    capsys.readouterr()
+    assert main([str(spec), "-o", str(out), "-q", "--fem"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "fem: 25 rotor positions" in err[0], err
+    assert not out.exists()
+    assert main([str(EXAMPLES / "seed_table_3_10.yaml"), "-o", str(out), "-q", "--fem"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--fem:" in err[0] and "machine:" in err[0], err
+    assert not out.exists()

@@ -199,3 +199,39 @@ def test_recording_changes_nothing(car, wltc_low, strategy):
     a = simulate(plant, cfg, wltc_low, dt=DT, split=split)
     b = simulate(plant, cfg, wltc_low, dt=DT, split=split, record=True)
     assert a.energy["fuel_mass"][0] == b.energy["fuel_mass"][0] and a.final["soc"][0] == b.final["soc"][0]
+
+
+def test_the_rise_interpolation_is_scipys_pchip():
+    """The DP's cost-to-go in the winding rise: inside the rise grid (both neighbours of an
+    interval on the grid) the monotone cubic equals scipy's PchipInterpolator (Fritsch-Carlson
+    slopes, the independent reference) on the default non-uniform levels, for a convex, a
+    concave and a kinked value; below and above the grid it is the end level's (clamped); in
+    the SoC it is linear. An infeasible level (inf) leaves the nearer level to decide."""
+    from scipy.interpolate import PchipInterpolator
+
+    from vehicle.optimal.dp import _interp_value2, rise_levels
+
+    grid = rise_levels(60.0, 80.0)
+    soc = np.linspace(0.2, 0.9, 8)
+    for f in (lambda r: 1e-4 * r**2, lambda r: np.sqrt(r + 1.0), lambda r: np.maximum(r - 57.0, 0.0) ** 1.5):
+        levels = f(grid)
+        value = levels[:, None] + 0.1 * soc[None, :]  # (n_rise, n_soc), linear in the SoC
+        ref = PchipInterpolator(grid, levels)
+        for r in np.linspace(grid[1], grid[-2], 97):
+            got = _interp_value2(value, soc[0], soc[1] - soc[0], 0.45, grid, r)
+            assert got == pytest.approx(float(ref(r)) + 0.1 * 0.45, rel=1e-12, abs=1e-12), r
+        assert _interp_value2(value, soc[0], soc[1] - soc[0], 0.45, grid, -5.0) == pytest.approx(levels[0] + 0.045)
+        assert _interp_value2(value, soc[0], soc[1] - soc[0], 0.45, grid, 95.0) == pytest.approx(levels[-1] + 0.045)
+    value = np.ones((grid.size, soc.size))
+    value[5] = np.inf  # 60 K infeasible
+    assert _interp_value2(value, soc[0], soc[1] - soc[0], 0.45, grid, 56.0) == 1.0
+    assert np.isinf(_interp_value2(value, soc[0], soc[1] - soc[0], 0.45, grid, 59.0))
+
+
+def test_rise_levels_must_be_increasing(car, wltc_low):
+    spec, plant = car
+    states = reference_states(plant, build_configs(spec, 1, strategy="simple_hybrid"), wltc_low, None, DT)
+    for bad in ([0.0, 40.0, 30.0], [0.0, np.nan, 60.0]):
+        with pytest.raises(ValueError, match="strictly increasing"):
+            solve(plant, build_configs(spec, 1, strategy="prescribed"), wltc_low, None, DT, np.linspace(0.2, 0.9, 8),
+                  states=states, levels=bad)  # fmt: skip

@@ -49,6 +49,7 @@ BAD = [
     ("fem layers", dict(section="fem", key="gap_layers", value=0), "fem.gap_layers = 0: Input should be greater than or equal to 1"),
     ("fem mesh", dict(section="fem", key="mesh_size_mm", value=float("nan")), "fem.mesh_size_mm"),
     ("fem map points", dict(section="fem", key="map_points", value=4), "fem.map_points = 4"),
+    ("fem mesh tiny", dict(section="fem", key="mesh_size_mm", value=1e-6), "fem.mesh_size_mm = 1e-06: Input should be greater than or equal to 0.1"),
 ]
 
 

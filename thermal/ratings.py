@@ -19,7 +19,7 @@ from .identify import hot_spot
 from .network import IDX, Network
 from .solve import Losses, modal, response, steady_state
 
-__all__ = ["continuous_envelope", "peak_hold_time", "DemagCheck", "demagnetization_check"]
+__all__ = ["continuous_envelope", "peak_hold_time", "DemagCheck", "demagnetization_check", "remanence_at"]
 
 MU_0 = 4e-7 * np.pi
 
@@ -87,6 +87,11 @@ class DemagCheck:
         return self.H_m / self.H_knee
 
 
+def remanence_at(remanence, temp_coeff_Br, temperature_C):
+    """B_r [T] at ``temperature_C``, linear from its 20 degC value (``temp_coeff_Br`` per K)."""
+    return remanence * (1 + temp_coeff_Br * (temperature_C - 20.0))
+
+
 def demagnetization_check(
     temperature_C, i_d, remanence, temp_coeff_Br, coercivity_intrinsic, temp_coeff_HcJ, recoil_permeability,
     magnet_length, gap_carter, concentration_factor, winding_factor, turns_series, pole_pairs,
@@ -100,7 +105,7 @@ def demagnetization_check(
     NdFeB); irreversible loss starts beyond it.
     """
     dT = temperature_C - 20.0
-    B_r = remanence * (1 + temp_coeff_Br * dT)
+    B_r = remanence_at(remanence, temp_coeff_Br, temperature_C)
     H_cj = coercivity_intrinsic * (1 + temp_coeff_HcJ * dT)
     F_d = 1.5 * 4 / np.pi * winding_factor * turns_series * abs(min(i_d, 0.0)) / (2 * pole_pairs)
     gc = concentration_factor * gap_carter

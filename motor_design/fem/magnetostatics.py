@@ -29,11 +29,11 @@ import scipy.sparse as sp
 from scipy.interpolate import PchipInterpolator
 from scipy.sparse.linalg import splu
 
+from ..magnetic_circuit import MU_0
 from .mesh import SectorMesh
 
 __all__ = ["element_areas", "steel_curve", "BHCurve", "M400_50A_BH", "MU_0", "Problem", "Solution", "solve", "rotor_points"]
 
-MU_0 = 4e-7 * np.pi
 
 @dataclass(frozen=True)
 class BHCurve:
@@ -113,7 +113,7 @@ class Problem:
 
     curve: BHCurve | None = M400_50A_BH
     mu_iron: float = 1e4
-    iron: tuple = ("stator", "rotor_core", "shaft")
+    iron: tuple = ("stator", "rotor_core", "shaft")  # the shaft as the lamination steel: it carries next to no flux
     b_rem: float = 1.2
     mu_rec: float = 1.05
     magnetisation: str = "radial"
@@ -183,8 +183,8 @@ def _gradients(p, tri):
     return b / area2, c / area2, 0.5 * np.abs(area2)
 
 
-def _remanence(mesh: SectorMesh, problem: Problem, p) -> np.ndarray:
-    """B_rem per element (2, n_t) in this rotor position."""
+def _remanence(mesh: SectorMesh, problem: Problem, p, position: int) -> np.ndarray:
+    """B_rem per element (2, n_t) with the rotor at ``position`` band steps (nodes ``p``)."""
     out = np.zeros((2, mesh.triangles.shape[1]))
     cx, cy = p[0, mesh.triangles].mean(axis=0), p[1, mesh.triangles].mean(axis=0)
     for i, (kind, j) in enumerate(mesh.regions):
@@ -199,7 +199,7 @@ def _remanence(mesh: SectorMesh, problem: Problem, p) -> np.ndarray:
             r = np.hypot(cx[e], cy[e])
             out[:, e] = s * problem.b_rem * np.array([cx[e] / r, cy[e] / r])
         else:  # parallel to the magnet's centre line (turning with the rotor)
-            a = j * mesh.geometry.theta_p + np.arctan2(p[1, mesh.band_rotor[0]], p[0, mesh.band_rotor[0]])
+            a = j * mesh.geometry.theta_p + position * mesh.band_step
             out[:, e] = s * problem.b_rem * np.array([np.cos(a), np.sin(a)])[:, None]
     return out
 
@@ -221,7 +221,7 @@ def solve(mesh: SectorMesh, problem: Problem, current_density=None, position: in
     if problem.curve is None:
         nu_lin[iron] = 1 / (MU_0 * problem.mu_iron)
     rel = _reluctivity(problem.curve) if problem.curve is not None else None
-    br = _remanence(mesh, problem, p)
+    br = _remanence(mesh, problem, p, position)
     # load: J v and nu_m B_rem . curl v, curl phi_i = (c_i, -b_i)
     f_e = np.zeros((3, n_t))
     if current_density is not None:
@@ -234,7 +234,8 @@ def solve(mesh: SectorMesh, problem: Problem, current_density=None, position: in
     rows = np.repeat(tri[:, None, :], 3, axis=1).ravel()
     cols = np.repeat(tri[None, :, :], 3, axis=0).ravel()
     A = np.zeros(n) if a0 is None else np.asarray(a0, float).copy()
-    a = np.zeros(T.shape[1]) if a0 is None else sp.linalg.lsqr(T, A)[0]
+    # a warm start: each unknown is the mean of its nodes' values (each node one signed copy)
+    a = np.zeros(T.shape[1]) if a0 is None else (Tt @ A) / np.maximum(np.asarray(abs(Tt).sum(axis=1)).ravel(), 1.0)
     A = T @ a
 
     def pieces(A):

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from math import gcd
 
 import numpy as np
-from shapely.geometry import Point
 
 from ..geometry import cross_section
 from ..sizing import Geometry
@@ -143,6 +142,8 @@ def sector_mesh(geom: Geometry, size: float | None = None, gap_layers: int = 4, 
     import gmsh
 
     p = geom.poles // 2
+    if slotless and geom.alpha_m < 1:
+        raise ValueError(f"slotless: alpha_m = {geom.alpha_m:g}; the reference problem's magnets fill the ring (1)")
     angle, sign = (2 * np.pi, 1) if whole else sector_angle(geom.slots, p)
     size = float(size) if size is not None else geom.tau_s / 12
     h_gap = geom.g / max(int(gap_layers), 1)

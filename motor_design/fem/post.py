@@ -107,8 +107,9 @@ def torque_maxwell(mesh: SectorMesh, sol: Solution, radii=None, n: int = 4000) -
 
 
 def park(theta_e: float, phases: int = 3):
-    """Rows of the amplitude-invariant Park transform at the electrical angle ``theta_e`` of the
-    d axis from phase A's axis: x_dq = P x_abc, x_abc = P^T (3/2)^-1 ... (returns (P, P_inv))."""
+    """The amplitude-invariant Park transform at the electrical angle ``theta_e`` of the d axis
+    from phase A's axis: (P, P_inv) with x_dq = P x_abc (2 x 3) and x_abc = P_inv x_dq (3 x 2)
+    for a balanced set."""
     k = 2 * np.pi / 3 * np.arange(phases)
     P = 2 / 3 * np.array([np.cos(theta_e - k), -np.sin(theta_e - k)])
     P_inv = np.array([np.cos(theta_e - k), -np.sin(theta_e - k)]).T

@@ -74,7 +74,7 @@ def fem_markdown(stage) -> str:
         L.append(f"| {label} | {s * v['fem']:.4g} | {s * v['analytic']:.4g} | {100 * v['rel_diff']:+.1f} % |")
     h = r.emf_harmonics
     worst = sorted(h.items(), key=lambda kv: -kv[1])[:3]
-    L += ["", f"- Back-EMF harmonics (of the fundamental): " + ", ".join(f"{k}th {100 * v:.1f} %" for k, v in worst) + ".",
+    L += ["", "- Back-EMF harmonics (of the fundamental): " + ", ".join(f"{k}th {100 * v:.1f} %" for k, v in worst) + ".",
           f"- Cogging torque {r.cogging['peak_to_peak']:.2f} N m peak to peak; torque ripple at i_max "
           f"{r.ripple['peak_to_peak']:.2f} N m ({100 * r.ripple['peak_to_peak'] / max(abs(r.ripple['mean']), 1e-12):.1f} % of the mean) "
           f"at a current angle of {np.degrees(r.ripple['beta']):.0f} deg.",
@@ -113,7 +113,6 @@ def fem_figures(stage) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .magnetostatics import solve  # noqa: F401  (the field figure re-solves one point)
     from .study import _Machine
 
     r = stage.result

@@ -30,6 +30,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from thermal.ratings import remanence_at
+
 from . import post
 from .magnetostatics import BHCurve, Problem, element_areas, solve
 from .mesh import SectorMesh, sector_mesh
@@ -81,7 +83,7 @@ class FEMResult:
 
 
 def _problem(magnet, temperature_C: float, curve: BHCurve) -> Problem:
-    b_rem = magnet.remanence * (1 + magnet.temp_coeff_Br * (temperature_C - 20.0))
+    b_rem = remanence_at(magnet.remanence, magnet.temp_coeff_Br, temperature_C)
     return Problem(curve=curve, b_rem=b_rem, mu_rec=magnet.recoil_permeability)
 
 
@@ -113,6 +115,27 @@ class _Machine:
     def point(self, position, i_d, i_q, a0=None):
         sol, psi, dq = self.solve(position, i_d, i_q, a0)
         return sol, dq, post.torque_arkkio(self.mesh, sol)
+
+
+def _no_load(m: _Machine, pos):
+    """The no-load sweep over ``pos`` (one electrical period, evenly): the phases' flux
+    linkages (n, 3), the Arkkio torque (n,) and psi_m, the fundamental's amplitude; sets
+    ``m.theta_a``, phase A's axis, from the fundamental's phase (psi_a = psi_m cos(theta_e -
+    theta_a)). Raises if phase B does not lag phase A by 120 degrees."""
+    psi_abc, torque, a0 = [], [], None
+    for k in pos:
+        sol, psi, _ = m.solve(int(k), a0=a0)
+        a0 = sol.A
+        psi_abc.append(psi)
+        torque.append(post.torque_arkkio(m.mesh, sol))
+    psi_abc = np.array(psi_abc)
+    c1 = 2 * np.mean(psi_abc * np.exp(-1j * m.theta_e(pos))[:, None], axis=0)  # psi_k = |c1_k| cos(theta_e + arg c1_k)
+    m.theta_a = float(-np.angle(c1[0]))
+    lag = np.angle(c1[1] / c1[0])
+    if abs(lag + 2 * np.pi / 3) > 0.05:
+        raise RuntimeError(f"run_fem: phase B's flux linkage is {np.degrees(lag):.1f} deg from phase A's, not -120 deg "
+                           "(the winding's phase sequence against the rotor's counter-clockwise turn)")
+    return psi_abc, np.array(torque), float(abs(c1[0]))
 
 
 def _map_row(args):
@@ -155,22 +178,9 @@ def run_fem(geom, layout, turns_per_coil: int, parallel_paths: int, magnet, curv
     say("no load")
     t0 = time.perf_counter()
     pos = _whole_steps(mesh, 2 * np.pi / p, settings.no_load_positions)
-    psi_abc, torque, a0 = [], [], None
-    for k in pos:
-        sol, psi, _ = m.solve(int(k), a0=a0)
-        a0 = sol.A
-        psi_abc.append(psi)
-        torque.append(post.torque_arkkio(mesh, sol))
+    psi_abc, torque, psi_m = _no_load(m, pos)
     timings["solve_s"] = (time.perf_counter() - t0) / len(pos)
-    psi_abc = np.array(psi_abc)
     th = m.theta_e(pos)
-    c1 = 2 * np.mean(psi_abc * np.exp(-1j * th)[:, None], axis=0)  # psi_k = |c1_k| cos(theta_e + arg c1_k)
-    psi_m = float(abs(c1[0]))
-    m.theta_a = float(-np.angle(c1[0]))  # psi_a = psi_m cos(theta_e - theta_a)
-    lag = np.angle(c1[1] / c1[0])
-    if abs(lag + 2 * np.pi / 3) > 0.05:
-        raise RuntimeError(f"run_fem: phase B's flux linkage is {np.degrees(lag):.1f} deg from phase A's, not -120 deg "
-                           "(the winding's phase sequence against the rotor's counter-clockwise turn)")
     # the EMF is d psi / dt: its h-th harmonic is h times psi's (the sweep covers one period)
     spec_psi = np.abs(np.fft.rfft(psi_abc[:, 0]))
     # below the sampling's Nyquist order only (24 positions: up to the 11th; higher orders alias)
@@ -252,7 +262,7 @@ def run_fem(geom, layout, turns_per_coil: int, parallel_paths: int, magnet, curv
     inductance = {"L_d_apparent_peak": L_d_app, "L_q_apparent_peak": L_q_app,
                   "L_d_incremental_zero": float(dpsi_d[-1, j0]), "L_q_incremental_zero": float(dpsi_q[-1, j0]),
                   "psi_d_zero_current": float(psi_d0), "linear_iron": linear}  # fmt: skip
-    return FEMResult(mesh, psi_m, m.theta_a, {"theta_e": th, "psi_abc": psi_abc, "torque": np.array(torque)}, emf_h,
+    return FEMResult(mesh, psi_m, m.theta_a, {"theta_e": th, "psi_abc": psi_abc, "torque": torque}, emf_h,
                      {"theta_mech": cpos * mesh.band_step, "torque": cog, "peak_to_peak": float(cog.max() - cog.min())},
                      curves, ripple, maps, inductance, timings, problem, layout, turns_per_coil, parallel_paths)  # fmt: skip
 
@@ -309,14 +319,7 @@ def seed_table_3_14(inputs, layout, conductor, args: dict, curve: BHCurve, setti
     mesh = sector_mesh(geom, size=settings.size, gap_layers=settings.gap_layers, n_band=_band_segments(geom, layout, settings))
     m = _Machine(mesh, _problem(inputs2.magnet, 20.0, curve), layout, 2, 1)
     pos = _whole_steps(mesh, 2 * np.pi / layout.pole_pairs, settings.no_load_positions)
-    psi, a0 = [], None
-    for k in pos:
-        sol, ps, _ = m.solve(int(k), a0=a0)
-        a0 = sol.A
-        psi.append(ps)
-    psi = np.array(psi)
-    c1 = 2 * np.mean(psi[:, 0] * np.exp(-1j * m.theta_e(pos)))
-    m.theta_a = float(-np.angle(c1))
+    _, _, psi_m = _no_load(m, pos)
     # L_d: the d-axis flux linkage at -i_max / 2 and + i_max / 2 (the incremental L_d about no
     # load, saturation both ways), each the mean over the map positions
     mpos = [int(k) for k in _whole_steps(mesh, 2 * np.pi / layout.pole_pairs / 6, settings.map_positions)]
@@ -328,8 +331,8 @@ def seed_table_3_14(inputs, layout, conductor, args: dict, curve: BHCurve, setti
     return {
         "geometry": {"D_ro_mm": 2e3 * geom.R_ro, "D_so_mm": 2e3 * geom.R_so, "L_mm": 1e3 * geom.L, "g_mm": 1e3 * geom.g,
                      "l_m_mm": 1e3 * geom.l_m, "turns_per_coil": 2},
-        "psi_m": {"fem": float(abs(c1)), "analytic": float(e.psi_m), "seed_table_3_10": SEED_TABLE_3_10["psi_m"],
-                  "rel_diff": float(abs(c1) / e.psi_m - 1), "rel_diff_seed": float(abs(c1) / SEED_TABLE_3_10["psi_m"] - 1)},
+        "psi_m": {"fem": psi_m, "analytic": float(e.psi_m), "seed_table_3_10": SEED_TABLE_3_10["psi_m"],
+                  "rel_diff": float(psi_m / e.psi_m - 1), "rel_diff_seed": float(psi_m / SEED_TABLE_3_10["psi_m"] - 1)},
         # the analytic less its end winding, which the 2D field has not
         "L_d": {"fem": float(L_d), "analytic": float(e.L_d - e.inductance.end_winding), "seed_table_3_10": seed_L,
                 "seed_table_3_10_seed_frame": SEED_TABLE_3_10["L_d_seed_frame"],

@@ -304,7 +304,6 @@ def _closed_loop(p, c, sat, ref, grade, dt, soc_grid, m_on, torques, value, rise
     cost-to-go applied. Returns the controls (for ``simulate``), the SoC, the fuel and the
     highest winding rise of the run."""
     n = ref.shape[0] - 1
-    n_t = rise_grid.shape[0]
     soc_lo, d_soc = soc_grid[0], soc_grid[1] - soc_grid[0]
     veh = vehicle_constants(p, c, 0)
     x = initial_state(p, c, 0, veh, ref[0])
@@ -371,6 +370,8 @@ def solve(plant, configs, reference, grade, dt: float, soc_grid, n_torques: int 
     while True:
         if levels is not None:
             rise_grid = np.ascontiguousarray(levels, dtype=float)
+            if rise_grid.ndim != 1 or not np.all(np.isfinite(rise_grid)) or np.any(np.diff(rise_grid) <= 0):
+                raise ValueError(f"levels = {levels!r}: finite, strictly increasing winding rises [K]")
             n_t = rise_grid.size
         else:
             rise_grid = rise_levels(derating, rise_top, n_t)

@@ -73,6 +73,9 @@ __all__ = [
     "electromagnetic_torque",
     "dq_voltage",
     "iron_drag_torque",
+    "torque_from_flux",
+    "voltage_from_flux",
+    "drag_from_flux",
 ]
 
 N_CIRCLE = 32  # samples of a derivative along the current circle (its roots: at most 4 without iron)
@@ -118,16 +121,30 @@ class DQMachine:
         return self.mass_teeth + self.mass_yoke > 0 and (self.k_h + self.k_e + self.k_a) > 0
 
 
+def torque_from_flux(pole_pairs, psi_d, psi_q, i_d, i_q):
+    """T_em = 3/2 p (psi_d i_q - psi_q i_d) [N m]: the torque of any dq machine from its flux
+    linkages (amplitude-invariant frame; seed eq 3.66 is its linear case). Plain arithmetic on
+    scalars, numpy arrays or CasADi symbols."""
+    return 1.5 * pole_pairs * (psi_d * i_q - psi_q * i_d)
+
+
+def voltage_from_flux(R_s, w_elec, psi_d, psi_q, i_d, i_q):
+    """Steady-state (v_d, v_q) [V] of any dq machine from its flux linkages:
+    v_d = R i_d - w psi_q, v_q = R i_q + w psi_d (seed eq 3.67 is its linear case)."""
+    return R_s * i_d - w_elec * psi_q, R_s * i_q + w_elec * psi_d
+
+
 def electromagnetic_torque(pole_pairs, psi_m, L_d, L_q, i_d, i_q):
     """T_em = 3/2 p (psi_m i_q + (L_d - L_q) i_d i_q) [N m] (seed eq 3.66 in the amplitude-invariant
-    frame). Plain arithmetic on scalars or numpy arrays (the one definition the solver uses)."""
+    frame): :func:`torque_from_flux` of the linear flux linkages, multiplied out (the one
+    definition the solver uses)."""
     return 1.5 * pole_pairs * (psi_m * i_q + (L_d - L_q) * i_d * i_q)
 
 
 def dq_voltage(R_s, L_d, L_q, psi_m, w_elec, i_d, i_q):
     """Steady-state (v_d, v_q) [V] of the dq model with the stator resistance (seed eq 3.67):
-    v_d = R i_d - w L_q i_q, v_q = R i_q + w (L_d i_d + psi_m)."""
-    return R_s * i_d - w_elec * L_q * i_q, R_s * i_q + w_elec * (L_d * i_d + psi_m)
+    :func:`voltage_from_flux` of psi_d = L_d i_d + psi_m, psi_q = L_q i_q."""
+    return voltage_from_flux(R_s, w_elec, L_d * i_d + psi_m, L_q * i_q, i_d, i_q)
 
 
 def characteristic_current(m: DQMachine) -> float:
@@ -184,16 +201,24 @@ def _maximum(a, b):
     return ca.fmax(a, b) if symbolic else np.maximum(a, b)
 
 
-def _drag_of(m: DQMachine, co, i_d, i_q):
-    """T_fe = c_h Q^(alpha/2) + c_e Q + c_a Q^(3/4), Q = |psi_gap / psi_m|^2, psi_gap = (psi_m +
-    k_m L_d i_d, k_m L_q i_q) (``co`` from :func:`_iron_coefficients`). Plain arithmetic: the one
-    definition, evaluated on numpy arrays and traced by CasADi for its derivatives."""
+def drag_from_flux(m, co, psi_d, psi_q):
+    """The iron drag T_fe = c_h Q^(alpha/2) + c_e Q + c_a Q^(3/4) [N m] of a machine with flux
+    linkages (psi_d, psi_q): Q = |psi_gap / psi_m|^2, the air-gap flux linkage psi_gap = psi_m +
+    k_m (psi - psi_m) on the d axis and k_m psi_q on the q axis (k_m the air-gap share of the
+    inductance, ``co`` from :func:`_iron_coefficients`). ``m`` is any machine with psi_m,
+    magnetizing_fraction, alpha and k_a (:class:`DQMachine`, or a flux-table machine). Plain
+    arithmetic: the one definition, evaluated on numpy arrays and traced by CasADi."""
     c_h, c_e, c_a = co
     km, psi = m.magnetizing_fraction, m.psi_m
-    Q = _maximum(((psi + km * m.L_d * i_d) ** 2 + (km * m.L_q * i_q) ** 2) / psi**2, 1e-300)
+    Q = _maximum(((psi + km * (psi_d - psi)) ** 2 + (km * psi_q) ** 2) / psi**2, 1e-300)
     h = m.alpha / 2
     drag = c_h * (Q if h == 1 else Q**h) + c_e * Q
     return drag + c_a * Q**0.75 if m.k_a else drag
+
+
+def _drag_of(m: DQMachine, co, i_d, i_q):
+    """:func:`drag_from_flux` of the linear machine: psi_gap = (psi_m + k_m L_d i_d, k_m L_q i_q)."""
+    return drag_from_flux(m, co, m.psi_m + m.L_d * i_d, m.L_q * i_q)
 
 
 def _shaft_of(m: DQMachine, co, i_d, i_q):

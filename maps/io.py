@@ -25,7 +25,8 @@ from .schema import (
     ENVELOPE_FIELDS, GRID_FIELDS, LOSS_COMPONENTS, LOSS_COMPONENTS_1_0, SCHEMA, SCHEMA_VERSION, OperatingMaps, ThermalMaps,
 )  # fmt: skip
 
-# datasets schema 1.1 added: a 1.0 file is read without them (p_magnet: zero, the em limits: NaN)
+# datasets schema 1.1 added: a 1.0 file is read without them (p_magnet: zero, the em limits: NaN);
+# 1.2 added the /machine attribute ``model`` (a 1.0 or 1.1 file's is "dq_linear") and /flux_map
 _NEW_IN_1_1 = {"p_magnet", "torque_em_max", "torque_em_min"}
 
 __all__ = ["write_map_file", "read_map_file", "MotorMaps", "MapFileError", "grid_interpolator", "fill_along_torque", "h5_create"]
@@ -101,7 +102,19 @@ def write_map_file(path, maps: OperatingMaps, spec_yaml: str = "", generator: st
             _dataset(g, "feasible", maps.feasible.astype(bool), "1", "operating point within the current and voltage limits", (gs, gt))
             if maps.thermal is not None:
                 _write_thermal(f, maps.thermal, gs, gt)
+            if maps.flux_map is not None:
+                _write_flux_map(f, maps.flux_map)
     return path
+
+
+def _write_flux_map(f, fm: dict):
+    """(1.2) The flux-linkage tables the maps were solved from: psi_d, psi_q over (i_d, i_q)."""
+    g = f.create_group("flux_map")
+    g.attrs["source"] = str(fm.get("source", ""))
+    sd = _scale(g, "i_d", fm["i_d"], "A", "d-axis current, peak (amplitude-invariant)")
+    sq = _scale(g, "i_q", fm["i_q"], "A", "q-axis current, peak (amplitude-invariant)")
+    _dataset(g, "psi_d", np.asarray(fm["psi_d"], float), "Wb", "d-axis flux linkage", (sd, sq))
+    _dataset(g, "psi_q", np.asarray(fm["psi_q"], float), "Wb", "q-axis flux linkage", (sd, sq))
 
 
 def _write_thermal(f, th: ThermalMaps, grid_speed, grid_torque):
@@ -231,6 +244,11 @@ class MotorMaps:
             if not self.loss_components and version.startswith("1.0"):
                 self.loss_components = LOSS_COMPONENTS_1_0  # what a 1.0 file's p_loss held
             # (a 1.1 file without components, a catalogue import, knows its total loss only)
+            self.flux_map = None
+            if "flux_map" in f:  # 1.2: the tables a flux-map machine's maps were solved from
+                fm = f["flux_map"]
+                self.flux_map = {k: fm[k][()] for k in ("i_d", "i_q", "psi_d", "psi_q")}
+                self.flux_map["source"] = str(fm.attrs.get("source", ""))
             self.thermal = None
             if "thermal" in f:
                 t = f["thermal"]
@@ -242,13 +260,19 @@ class MotorMaps:
                     **{k: t[k][()] for k in ("continuous_torque_max", "continuous_torque_min", "peak_hold_time") if k in t},
                 )  # fmt: skip
 
+    @property
+    def model(self) -> str:
+        """Which machine model the maps were solved with: "dq_linear" (constant L_d, L_q, psi_m;
+        every file before 1.2) or "flux_map" (flux-linkage tables, in ``self.flux_map``)."""
+        return str(self.machine.get("model", "dq_linear"))
+
     # ---- data as OperatingMaps (for round trips and exports)
     def to_operating_maps(self) -> OperatingMaps:
         return OperatingMaps(
             speed=self.speed, torque=self.torque, grid=dict(self.grid), feasible=self.feasible,
             envelope_speed=self.envelope_speed, current_density=self.current_density, envelope=dict(self.envelope),
             machine=dict(self.machine), current_density_peak=self.current_density_peak,
-            current_density_continuous=self.current_density_continuous, thermal=self.thermal,
+            current_density_continuous=self.current_density_continuous, thermal=self.thermal, flux_map=self.flux_map,
         )  # fmt: skip
 
     # ---- torque limits

@@ -16,7 +16,7 @@ __all__ = [
 ]  # fmt: skip
 
 SCHEMA = "pmsm-maps"
-SCHEMA_VERSION = "1.1"  # 1.1: p_magnet, p_loss with its components, em torque limits, thermal loss_basis
+SCHEMA_VERSION = "1.2"  # 1.1: p_magnet, p_loss with its components, em torque limits, thermal loss_basis; 1.2: /machine model, /flux_map
 
 # name: (units, long name) of the (n_speed, n_torque) datasets in /grid
 GRID_FIELDS = {
@@ -84,6 +84,7 @@ class OperatingMaps:
     current_density_peak: float  # A/mm^2, the J of the grid's current limit
     current_density_continuous: float  # A/mm^2
     thermal: ThermalMaps | None = None
+    flux_map: dict | None = None  # (1.2) the tables a flux-map machine's maps come from: i_d, i_q, psi_d, psi_q, source
 
     def envelope_row(self, current_density: float) -> int:
         """Index of ``current_density`` [A/mm^2] in the envelope list (an imported map has

@@ -210,6 +210,21 @@ def _thermal(f, out, feasible):
                 out.append(f"/thermal/{name}: {int(bad.sum())} values not finite and positive at feasible points")
 
 
+def _flux_map(f, out):
+    """(1.2, optional) the flux-linkage tables: axes in A, psi_d and psi_q in Wb over them, finite."""
+    if "flux_map" not in f:
+        return
+    g = f["flux_map"]
+    i_d = _axis(out, g, "i_d", "A", "/flux_map", least=4)
+    i_q = _axis(out, g, "i_q", "A", "/flux_map", least=4)
+    if i_d is None or i_q is None:
+        return
+    for name in ("psi_d", "psi_q"):
+        d = _table(out, g, name, "Wb", (i_d.size, i_q.size), "/flux_map")
+        if d is not None and not np.all(np.isfinite(d)):
+            out.append(f"/flux_map/{name}: {int(np.sum(~np.isfinite(d)))} non-finite values")
+
+
 def problems(f: h5py.File) -> list[str]:
     """Every way the open file breaks the contract, one line each (empty: a valid file)."""
     out: list[str] = []
@@ -218,6 +233,7 @@ def problems(f: h5py.File) -> list[str]:
         _envelope(f, out)
         feasible = _grid(f, out)
         _thermal(f, out, feasible)
+        _flux_map(f, out)
     except (KeyError, ValueError, TypeError, OSError, RuntimeError) as e:  # a damaged file: h5py or numpy cannot read a part
         out.append(f"unreadable part ({' '.join(str(e).split())[:160]})")
     return out

@@ -303,9 +303,9 @@ def _run(f, *args):
 # --------------------------------------------------------------------------- periodic roots
 
 
-def _polish(fun, rows, lo, hi, f_lo):
+def _polish(fun, rows, lo, hi, f_lo, xtol=XTOL):
     """Roots in the brackets [lo, hi] (a sign change, or a zero at an end) of ``fun(x, rows) ->
-    (value, slope)``: Newton steps, bisection when a step leaves the bracket."""
+    (value, slope)``: Newton steps, bisection when a step leaves the bracket, to ``xtol``."""
     lo, hi, f_lo = lo.copy(), hi.copy(), f_lo.copy()
     x = 0.5 * (lo + hi)
     active = np.arange(x.size)
@@ -324,7 +324,7 @@ def _polish(fun, rows, lo, hi, f_lo):
         newton = (xn >= a) & (xn <= b)  # inclusive: at the root the step lands on the end just moved there
         xn = np.where(v == 0, xa, np.where(newton, xn, 0.5 * (a + b)))
         lo[active], hi[active], x[active] = a, b, xn
-        done = (newton & (np.abs(step) <= XTOL)) | (v == 0) | (b - a <= XTOL)
+        done = (newton & (np.abs(step) <= xtol)) | (v == 0) | (b - a <= xtol)
         active = active[~done]
     return x
 

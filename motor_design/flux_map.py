@@ -164,14 +164,17 @@ class FluxMapMachine:
         sd, sq = self._splines
         return sd.ev(i_d, i_q), sq.ev(i_d, i_q)
 
-    def _jets(self, i_d, i_q):
+    def _jets(self, i_d, i_q, order: int = 2):
         """psi_d, psi_q and their first and second derivatives at the currents: 12 arrays
-        (pd, pq, pd_d, pd_q, pq_d, pq_q, pd_dd, pd_dq, pd_qq, pq_dd, pq_dq, pq_qq)."""
+        (pd, pq, pd_d, pd_q, pq_d, pq_q, pd_dd, pd_dq, pd_qq, pq_dd, pq_dq, pq_qq); with
+        ``order`` 1 the second derivatives are zeros (not evaluated)."""
         sd, sq = self._splines
-        d = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]
+        d = [(0, 0), (1, 0), (0, 1)] + ([(2, 0), (1, 1), (0, 2)] if order > 1 else [])
         a = {(k, o): s.ev(i_d, i_q, dx=o[0], dy=o[1]) for k, s in (("d", sd), ("q", sq)) for o in d}
-        return (a["d", (0, 0)], a["q", (0, 0)], a["d", (1, 0)], a["d", (0, 1)], a["q", (1, 0)], a["q", (0, 1)],
-                a["d", (2, 0)], a["d", (1, 1)], a["d", (0, 2)], a["q", (2, 0)], a["q", (1, 1)], a["q", (0, 2)])  # fmt: skip
+        first = (a["d", (0, 0)], a["q", (0, 0)], a["d", (1, 0)], a["d", (0, 1)], a["q", (1, 0)], a["q", (0, 1)])
+        if order < 2:
+            return first + (0.0,) * 6
+        return first + (a["d", (2, 0)], a["d", (1, 1)], a["d", (0, 2)], a["q", (2, 0)], a["q", (1, 1)], a["q", (0, 2)])  # fmt: skip
 
     # ---------------------------------------------------------------- the polar samples
 
@@ -184,11 +187,53 @@ class FluxMapMachine:
 
     @functools.cached_property
     def _polar(self):
-        """(theta, r, psi_d, psi_q) on the polar grid (n_theta, n_r)."""
+        """The polar samples: rays ``th`` (n_theta,), radii ``r`` (n_r,) and :class:`_Samples`
+        on their (n_theta, n_r) grid."""
         th, r = self._angles, np.linspace(0.0, self.reach, N_RADIUS)
-        i_d, i_q = r[None, :] * np.cos(th)[:, None], r[None, :] * np.sin(th)[:, None]
-        pd, pq = self.flux(i_d, i_q)
-        return th, r, pd, pq
+        return th, r, _Samples(self, r[None, :] * np.cos(th)[:, None], r[None, :] * np.sin(th)[:, None])
+
+    @functools.cached_property
+    def _memo(self):
+        return {}
+
+
+class _Samples:
+    """Exact points of the model at currents (i_d, i_q) with what does not depend on the speed:
+    the electromagnetic torque, the drag of unit iron coefficients (the drag is linear in them)
+    and the voltage's coefficients (v is linear in w: v = v0 + w v1, so |v|^2 - V^2 = a + b w +
+    c w^2), all from :func:`drag_from_flux` and :func:`voltage_from_flux` themselves."""
+
+    def __init__(self, m: FluxMapMachine, i_d, i_q):
+        self.m, self.i_d, self.i_q = m, i_d, i_q
+        pd, pq = m.flux(i_d, i_q)
+        self.T_em = torque_from_flux(m.pole_pairs, pd, pq, i_d, i_q)
+        self.drag = None
+        if m.has_iron:
+            self.drag = [drag_from_flux(m, unit, pd, pq) for unit in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))]
+        v0 = voltage_from_flux(m.R_s, 0.0, pd, pq, i_d, i_q)
+        v1 = voltage_from_flux(m.R_s, 1.0, pd, pq, i_d, i_q)
+        v1 = (v1[0] - v0[0], v1[1] - v0[1])
+        self.a = v0[0] ** 2 + v0[1] ** 2 - m.V_max**2
+        self.b = 2 * (v0[0] * v1[0] + v0[1] * v1[1])
+        self.c = v1[0] ** 2 + v1[1] ** 2
+
+    def take(self, k):
+        """The samples of rows ``k`` (first axis)."""
+        out = object.__new__(_Samples)
+        out.m, out.i_d, out.i_q, out.T_em = self.m, self.i_d[k], self.i_q[k], self.T_em[k]
+        out.drag = None if self.drag is None else [d[k] for d in self.drag]
+        out.a, out.b, out.c = self.a[k], self.b[k], self.c[k]
+        return out
+
+    def shaft(self, co):
+        """Shaft torque with the iron coefficients ``co`` (broadcast against the samples)."""
+        if co is None or self.drag is None:
+            return self.T_em
+        return self.T_em - (co[0] * self.drag[0] + co[1] * self.drag[1] + co[2] * self.drag[2])
+
+    def g(self, w):
+        """|v|^2 - V^2 at the electrical speed w (broadcast against the samples)."""
+        return self.a + w * (self.b + w * self.c)
 
 
 def flux_map_from_dq(m: DQMachine, n_d: int = 25, n_q: int = 49, reach: float = 1.0, positive_d: float = 0.0,
@@ -240,13 +285,14 @@ def _local_model(pole_pairs, R_s, V_max, psi_m, k_m, alpha, k_a, iron: bool):
     return numpy_function(ca.Function("flux_map_local", [i_d, i_q, w, *jets, *c], out))
 
 
-def _eval(m: FluxMapMachine, i_d, i_q, w, co):
+def _eval(m: FluxMapMachine, i_d, i_q, w, co, order: int = 2):
     """(T, T_d, T_q, T_dd, T_dq, T_qq, g, g_d, g_q, g_dd, g_dq, g_qq) of the shaft torque and of
-    |v|^2 - V^2 at the currents, electrical speed w and iron coefficients ``co`` (None: none)."""
+    |v|^2 - V^2 at the currents, electrical speed w and iron coefficients ``co`` (None: none);
+    ``order`` 1: values and gradients only (the Hessians then mean nothing)."""
     f = _local_model(m.pole_pairs, m.R_s, m.V_max, m.psi_m, m.magnetizing_fraction, m.alpha, m.k_a, co is not None)
     c = (0.0, 0.0, 0.0) if co is None else co
     with np.errstate(all="ignore"):
-        return f(i_d, i_q, w, *m._jets(i_d, i_q), *c)
+        return f(i_d, i_q, w, *m._jets(i_d, i_q, order), *c)
 
 
 def _co(m, wm):
@@ -260,17 +306,6 @@ def _take(co, k):
 
 def _col(co):
     return None if co is None else tuple(np.asarray(x)[..., None] for x in co)
-
-
-def _shaft_samples(m: FluxMapMachine, pd, pq, i_d, i_q, co):
-    """Shaft torque at samples whose flux linkages are known (``co`` broadcast against them)."""
-    t = torque_from_flux(m.pole_pairs, pd, pq, i_d, i_q)
-    return t if co is None else t - drag_from_flux(m, co, pd, pq)
-
-
-def _g_samples(m: FluxMapMachine, pd, pq, i_d, i_q, w):
-    vd, vq = voltage_from_flux(m.R_s, w, pd, pq, i_d, i_q)
-    return vd**2 + vq**2 - m.V_max**2
 
 
 def _inside(m: FluxMapMachine, i_d, i_q):
@@ -294,7 +329,7 @@ def _circle_polish(m, r, w, co, lo, hi, which):
     def fun(th, k):
         c, s = np.cos(th), np.sin(th)
         i_d, i_q = r[k] * c, r[k] * s
-        o = _eval(m, i_d, i_q, w[k], _take(co, k))
+        o = _eval(m, i_d, i_q, w[k], _take(co, k), order=1 if which == "g" else 2)
         if which == "g":
             return o[6], -i_q * o[7] + i_d * o[8]
         if which == "dg":
@@ -321,7 +356,7 @@ def _ray_polish(m, th, w, co, lo, hi, target=None, s=None):
     u_d, u_q = np.cos(th), np.sin(th)
 
     def fun(r, k):
-        o = _eval(m, r * u_d[k], r * u_q[k], w[k], _take(co, k))
+        o = _eval(m, r * u_d[k], r * u_q[k], w[k], _take(co, k), order=1)
         if target is None:
             return o[6], u_d[k] * o[7] + u_q[k] * o[8]
         return s[k] * (o[0] - target[k]), s[k] * (u_d[k] * o[1] + u_q[k] * o[2])
@@ -332,7 +367,7 @@ def _ray_polish(m, th, w, co, lo, hi, target=None, s=None):
     out = np.full(th.size, np.nan)
     if ok.any():
         k = np.flatnonzero(ok)
-        out[k] = _polish(lambda x, kk: fun(x, k[kk]), np.arange(k.size), lo[k], hi[k], f_lo[k])
+        out[k] = _polish(lambda x, kk: fun(x, k[kk]), np.arange(k.size), lo[k], hi[k], f_lo[k], xtol=1e-13 * m.reach)
     return out
 
 
@@ -384,12 +419,13 @@ def _curve_samples(m: FluxMapMachine, wu, cou):
     changes sign, where a ray enters the voltage limit (its first change) and where it leaves
     it (its last). Returns (lo, hi, rho, T), each (n_w, n_theta, 2): the radius bracket, the
     interpolated radius and shaft torque (NaN where a ray has no change)."""
-    th, r, pd, pq = m._polar
-    i_d, i_q = r[None, :] * np.cos(th)[:, None], r[None, :] * np.sin(th)[:, None]
-    G = _g_samples(m, pd[None], pq[None], i_d[None], i_q[None], (m.pole_pairs * wu)[:, None, None])
+    key = ("curve", wu.tobytes())
+    if key in m._memo:
+        return m._memo[key]
+    th, r, P = m._polar
+    G = P.g((m.pole_pairs * wu)[:, None, None])
     co = None if cou is None else tuple(np.asarray(x)[:, None, None] for x in cou)
-    T = _shaft_samples(m, pd[None], pq[None], i_d[None], i_q[None], co)
-    T = np.broadcast_to(T, G.shape)
+    T = np.broadcast_to(P.shaft(co), G.shape)
     neg = G <= 0
     change = neg[..., :-1] != neg[..., 1:]
     has = change.any(axis=2)
@@ -402,7 +438,16 @@ def _curve_samples(m: FluxMapMachine, wu, cou):
         f = np.clip(g0 / np.where(g0 != g1, g0 - g1, 1.0), 0.0, 1.0)
         nan = np.where(has, 1.0, np.nan)
         parts.append((r[k] * nan, r[k + 1] * nan, (r[k] + f * (r[k + 1] - r[k])) * nan, (t0 + f * (t1 - t0)) * nan))
-    return tuple(np.stack([a, b], axis=2) for a, b in zip(*parts))
+    out = tuple(np.stack([a, b], axis=2) for a, b in zip(*parts))
+    _remember(m, key, out)
+    return out
+
+
+def _remember(m: FluxMapMachine, key, value, size: int = 8):
+    """Keep a speed-set's samples on the machine (the envelope and the map grid share speeds)."""
+    if len(m._memo) >= size:
+        m._memo.pop(next(iter(m._memo)))
+    m._memo[key] = value
 
 
 def _best(rows, n, score, mode, scale):
@@ -467,11 +512,10 @@ def _envelope_points(m: FluxMapMachine, wm, I, s: float):
     cand = _Candidates()
     # the current circle: samples, its maximum, its ends on the voltage limit
     Iu, inv = _unique(I)
-    pdc, pqc = m.flux(Iu[:, None] * np.cos(th), Iu[:, None] * np.sin(th))
-    c, sn = np.cos(th)[None, :], np.sin(th)[None, :]
-    cd, cq = I[:, None] * c, I[:, None] * sn
-    T = _shaft_samples(m, pdc[inv], pqc[inv], cd, cq, _col(co))
-    g = _g_samples(m, pdc[inv], pqc[inv], cd, cq, w[:, None])
+    C = _Samples(m, Iu[:, None] * np.cos(th), Iu[:, None] * np.sin(th)).take(inv)
+    cd, cq = C.i_d, C.i_q
+    T = C.shaft(_col(co))
+    g = C.g(w[:, None])
     feas = g <= 0
     score = np.where(feas, s * T, -np.inf)
     j = np.argmax(score, axis=1)
@@ -550,17 +594,23 @@ def _envelope_result(m, wm, I, i_d, i_q, mode, shape):
 # --------------------------------------------------------------------------- operating points
 
 
-def _disc_envelope(m: FluxMapMachine, wu, s: float):
-    """The sampled envelope of the discs |i| <= r_k (the polar radii) per speed: the largest s T
-    over the feasible samples on the circles up to r_k and on the voltage limit inside them.
-    Returns (E, i_d, i_q, on_curve), each (n_w, n_r): the value and the point giving it."""
-    th, r, pd, pq = m._polar
+def _disc_envelopes(m: FluxMapMachine, wu):
+    """:func:`_disc_envelope` of both signs, {+1: ..., -1: ...}, the samples shared."""
+    th, r, P = m._polar
     cou = _co(m, wu)
-    i_d, i_q = r[None, :] * np.cos(th)[:, None], r[None, :] * np.sin(th)[:, None]
-    w = m.pole_pairs * wu
     co = None if cou is None else tuple(np.asarray(x)[:, None, None] for x in cou)
-    T = np.broadcast_to(_shaft_samples(m, pd[None], pq[None], i_d[None], i_q[None], co), (wu.size,) + pd.shape)
-    G = _g_samples(m, pd[None], pq[None], i_d[None], i_q[None], w[:, None, None])
+    G = P.g((m.pole_pairs * wu)[:, None, None])
+    T = np.broadcast_to(P.shaft(co), G.shape)
+    return {s: _disc_envelope(m, wu, s, T, G) for s in (1.0, -1.0)}
+
+
+def _disc_envelope(m: FluxMapMachine, wu, s: float, T, G):
+    """The sampled envelope of the discs |i| <= r_k (the polar radii) per speed: the largest s T
+    over the feasible samples on the circles up to r_k and on the voltage limit inside them
+    (``T``, ``G``: shaft torque and |v|^2 - V^2 on the polar grid per speed). Returns (E, i_d,
+    i_q, on_curve), each (n_w, n_r): the value and the point giving it."""
+    th, r, _ = m._polar
+    cou = _co(m, wu)
     sc = np.where(G <= 0, s * T, -np.inf)  # (n_w, n_th, n_r)
     # where a circle leaves the voltage limit between two rays: the crossing interpolated
     # (in mode 2 the torque changes by about its own value per radian along the circle)
@@ -578,10 +628,20 @@ def _disc_envelope(m: FluxMapMachine, wu, s: float):
     thc = np.take_along_axis(th_c, jc[:, None, :], 1)[:, 0, :]
     _, _, rho, tq = _curve_samples(m, wu, cou)
     rho, tq = rho.reshape(wu.size, -1), tq.reshape(wu.size, -1)
-    inside = rho[:, :, None] <= r[None, None, :]
-    scv = np.where(inside, s * tq[:, :, None], -np.inf)  # (n_w, n_curve, n_r)
-    jv = np.argmax(scv, axis=1)
-    Ev = np.take_along_axis(scv, jv[:, None, :], 1)[:, 0, :]
+    # the best curve sample within each radius: by current, the running best
+    order = np.argsort(np.nan_to_num(rho, nan=np.inf), axis=1)
+    rho_s = np.take_along_axis(rho, order, 1)
+    sc_s = np.where(np.isfinite(rho_s), s * np.take_along_axis(tq, order, 1), -np.inf)
+    run = np.maximum.accumulate(sc_s, axis=1)
+    at = np.zeros_like(order)  # the index (in sorted order) of the running best
+    best_k = np.zeros(wu.size, int)
+    for k in range(1, order.shape[1]):
+        best_k = np.where(sc_s[:, k] > run[:, k - 1], k, best_k)
+        at[:, k] = best_k
+    count = np.array([np.searchsorted(np.nan_to_num(rho_s[i], nan=np.inf), r, side="right") for i in range(wu.size)])
+    pos = np.maximum(count - 1, 0)
+    Ev = np.where(count > 0, np.take_along_axis(run, pos, 1), -np.inf)
+    jv = np.take_along_axis(order, np.take_along_axis(at, pos, 1), 1)
     curve = Ev > Ec
     E = np.maximum(Ec, Ev)
     rv = np.take_along_axis(rho, jv, 1)
@@ -622,18 +682,19 @@ def operating_points(m: FluxMapMachine, speed, torque, current_limit=None) -> Op
 def _operating(m: FluxMapMachine, wm, T, L):
     n, w, co = wm.size, m.pole_pairs * wm, _co(m, wm)
     rows = np.arange(n)
-    _, r, _, _ = m._polar
+    _, r, _ = m._polar
     t0 = np.zeros(n) if co is None else -drag_from_flux(m, co, m.psi_m, 0.0)  # shaft torque at zero current
     s = np.where(T >= t0, 1.0, -1.0)
     wu, invw = _unique(wm)
     start_d, start_q = np.full(n, np.nan), np.full(n, np.nan)
     r_est, sure = np.full(n, np.nan), np.zeros(n, bool)
     cand = _Candidates()
+    discs = _disc_envelopes(m, wu)
     for side in (1.0, -1.0):
         sel = np.flatnonzero(s == side)
         if sel.size == 0:
             continue
-        E, ed, eq, _ = _disc_envelope(m, wu, side)
+        E, ed, eq, _ = discs[side]
         Er = E[invw[sel]]  # (n_sel, n_r)
         reach = Er >= side * T[sel][:, None]
         k = np.argmax(reach, axis=1)

@@ -1,7 +1,8 @@
 """Build the operating maps of a machine (seed 3.5.4, eqs 3.89-3.91).
 
 For every (speed, signed shaft torque) of the grid: the minimum-current operating point
-that meets the voltage limit (:mod:`motor_design.field_weakening`), then currents, voltages,
+that meets the voltage limit (:mod:`motor_design.field_weakening` for the linear dq model,
+:mod:`motor_design.flux_map` for a machine given by flux-linkage tables), then currents, voltages,
 DC current, losses and efficiency. For every current density of a list: the motoring and
 generating torque envelopes. Every point is solved at once, vectorised, by the field-weakening
 solver (its derivatives from CasADi).
@@ -15,13 +16,25 @@ import numpy as np
 
 from maps.schema import OperatingMaps, efficiency
 
-from .field_weakening import DQMachine, envelope, operating_points
+from . import field_weakening, flux_map
+from .field_weakening import DQMachine
+from .flux_map import FluxMapMachine
 
 __all__ = ["build_maps"]
 
 
+def solver(machine: DQMachine | FluxMapMachine):
+    """(envelope, operating_points, model name) of the machine's model: the linear dq solver
+    (:mod:`motor_design.field_weakening`) or the flux-table one (:mod:`motor_design.flux_map`)."""
+    if isinstance(machine, FluxMapMachine):
+        return flux_map.envelope, flux_map.operating_points, "flux_map"
+    if isinstance(machine, DQMachine):
+        return field_weakening.envelope, field_weakening.operating_points, "dq_linear"
+    raise TypeError(f"build_maps: a DQMachine or a FluxMapMachine, not {type(machine).__name__}")
+
+
 def build_maps(
-    machine: DQMachine,
+    machine: DQMachine | FluxMapMachine,
     dc_voltage: float,
     current_densities,
     current_density_continuous: float,
@@ -47,6 +60,7 @@ def build_maps(
     The losses are exact components of the electrical power: ``P_el = T w + p_loss`` at every
     feasible point, with the shaft torque T of the solved point (T_em - P_fe / w).
     """
+    envelope, operating_points, model = solver(machine)
     J_peak = machine.current_density_max
     J_list = np.unique(np.r_[np.asarray(current_densities, float), J_peak, current_density_continuous])
     if J_list.max() > J_peak * (1 + 1e-12):
@@ -105,8 +119,12 @@ def build_maps(
     attrs.update(
         pole_pairs=machine.pole_pairs, R_s=machine.R_s, L_d=machine.L_d, L_q=machine.L_q, psi_m=machine.psi_m,
         V_dc=dc_voltage, V_phase_peak_max=machine.V_max, I_peak_max=machine.i_max, J_max=J_peak / 1e6,
-        speed_max=machine.speed_max,
+        speed_max=machine.speed_max, model=model,
     )  # fmt: skip
+    tables = None
+    if model == "flux_map":  # L_d, L_q: incremental at zero current; the tables are the model
+        attrs["flux_map_source"] = machine.source
+        tables = {"i_d": machine.i_d, "i_q": machine.i_q, "psi_d": machine.psi_d, "psi_q": machine.psi_q, "source": machine.source}
     return OperatingMaps(
         speed=speed,
         torque=torque,
@@ -118,4 +136,5 @@ def build_maps(
         machine=attrs,
         current_density_peak=J_peak / 1e6,
         current_density_continuous=current_density_continuous / 1e6,
+        flux_map=tables,
     )

@@ -66,6 +66,7 @@ N_RADIUS = 121  # radii of the polar samples, 0 to the table's reach
 V_TOL = 1e-10  # relative |v|^2 accepted on the voltage limit (as field_weakening)
 I_TOL = 1e-9  # relative current accepted on the current limit
 NEWTON_STEPS = 40
+EDGE = 4  # a candidate on the tables' edge ray (the optimum the tables allow, no stationarity)
 TWO_PI = 2 * np.pi
 
 
@@ -736,23 +737,29 @@ def _operating(m: FluxMapMachine, wm, T, L):
             if sel.size:
                 r_e = _ray_polish(m, np.full(sel.size, t_e), w[sel], _take(co, sel), np.zeros(sel.size),
                                   np.minimum(L[sel], m.reach), target=T[sel], s=s[sel])  # fmt: skip
-                cand.add(sel, r_e * np.cos(t_e), r_e * np.sin(t_e), 1)
+                cand.add(sel, r_e * np.cos(t_e), r_e * np.sin(t_e), EDGE)  # no tangency on the edge
     go = np.flatnonzero(np.isfinite(start_d))
     for kind, mode in (("torque_circle", 1), ("torque_voltage", 2)):
         d, q = _newton(m, start_d[go], start_q[go], w[go], _take(co, go), kind, target=T[go])
         cand.add(go, d, q, mode)
-    found = _verify_operating(m, cand, n, w, co, T, L, s)[0] >= 0
-    redo = np.flatnonzero(~found & np.isfinite(start_d))
-    if redo.size:  # near the MTPV point the 2D Newton's Jacobian is singular: bracket along the voltage limit
+    k, _, _, mode = _verify_operating(m, cand, n, w, co, T, L, s)
+    # on the voltage limit the torque curve meets it twice around the MTPV point, where the 2D
+    # Newton's Jacobian is singular and it may land on either: bracket along the limit instead
+    redo = np.flatnonzero(((k < 0) | (mode[np.maximum(k, 0)] == 2)) & np.isfinite(start_d)) if mode.size else np.zeros(0, int)
+    if redo.size:
         split_d, split_q = np.full(redo.size, np.nan), np.full(redo.size, np.nan)
-        for side in (1.0, -1.0):
+        wr, inv_r = _unique(wm[redo])
+        for side in (1.0, -1.0):  # the MTPV point of each speed within the tables
             kk = np.flatnonzero(s[redo] == side)
             if kk.size:
-                e = _envelope_points(m, wm[redo][kk], L[redo][kk], side)
-                split_d[kk] = np.where(e[2] == 3, e[0], np.nan)
-                split_q[kk] = np.where(e[2] == 3, e[1], np.nan)
-        rr, d, q = _curve_root(m, wm[redo], w[redo], _take(co, redo), T[redo], s[redo], L[redo], (split_d, split_q))
+                e = _envelope_points(m, wr, np.full(wr.size, m.reach), side)
+                split_d[kk] = np.where(e[2] == 3, e[0], np.nan)[inv_r[kk]]
+                split_q[kk] = np.where(e[2] == 3, e[1], np.nan)[inv_r[kk]]
+        rr, d, q = _curve_root(m, wm[redo], w[redo], _take(co, redo), T[redo], s[redo], L[redo])
         cand.add(redo[rr], d, q, 2)
+        for d, q in _mtpv_side_starts(m, split_d, split_q, w[redo], _take(co, redo), T[redo], s[redo]):
+            d, q = _newton(m, d, q, w[redo], _take(co, redo), "torque_voltage", target=T[redo])
+            cand.add(redo, d, q, 2)
     k, d, q, mode = _verify_operating(m, cand, n, w, co, T, L, s)
     found = k >= 0
     missed = sure & ~found
@@ -765,20 +772,20 @@ def _operating(m: FluxMapMachine, wm, T, L):
     nan = np.where(found, 1.0, np.nan)
     if d.size == 0:
         return np.full(n, np.nan), np.full(n, np.nan), np.zeros(n, np.int8)
+    mode = np.where(mode == EDGE, 1, mode)  # reported as MTPA: the current binds, within the tables
     return d[kk] * nan, q[kk] * nan, np.where(found, mode[kk], 0).astype(np.int8)
 
 
-def _curve_root(m: FluxMapMachine, wm, w, co, T, s, L, split=None):
-    """Points on the voltage limit with shaft torque T, of least current: the voltage limit
+def _curve_root(m: FluxMapMachine, wm, w, co, T, s, L):
+    """The point on the voltage limit with shaft torque T of least current: the voltage limit
     parametrised by the ray angle (its radius on each ray an exact root), the torque's crossing
-    bracketed between two rays of the curve samples, and, with ``split`` = (i_d, i_q) exact
-    points of the limit at which s T >= s T_req (the MTPV point of the speed), between that point
-    and its neighbouring rays (near the MTPV point the crossings can lie between two rays).
-    Polished by Newton steps with the exact derivative along the curve (bisection when one leaves
-    the bracket). Returns (rows, i_d, i_q) of the candidates."""
+    bracketed between the two rays of the curve samples of least current that hold it, polished
+    by Newton steps with the exact derivative along the curve (bisection when one leaves the
+    bracket). Returns (rows, i_d, i_q) of the candidates."""
     n = wm.size
     th = m._angles
-    lo, hi, rho, tq = _curve_samples(m, wm, co)
+    wu, inv = _unique(wm)
+    lo, hi, rho, tq = (x[inv] for x in _curve_samples(m, wu, _co(m, wu)))
     f = s[:, None, None] * (tq - T[:, None, None])  # (n, n_th, 2)
     pair = (f[:, :-1] * f[:, 1:] <= 0) & np.isfinite(f[:, :-1]) & np.isfinite(f[:, 1:])
     pair &= np.maximum(rho[:, :-1], rho[:, 1:]) <= L[:, None, None] * 1.02
@@ -790,15 +797,6 @@ def _curve_root(m: FluxMapMachine, wm, w, co, T, s, L, split=None):
     r_lo = np.minimum(lo[k, j, br], lo[k, j + 1, br])
     r_hi = np.maximum(hi[k, j, br], hi[k, j + 1, br])
     brackets = [(k, th[j], th[j + 1], r_lo, r_hi)]
-    if split is not None:
-        e_d, e_q = split
-        t_e, r_e = np.mod(np.arctan2(e_q, e_d), TWO_PI), np.hypot(e_d, e_q)
-        kk = np.flatnonzero(np.isfinite(t_e) & (t_e >= th[0]) & (t_e <= th[-1]))
-        j0 = np.clip(np.searchsorted(th, t_e[kk]) - 1, 0, th.size - 2)
-        for a, b_, jr in ((th[j0], t_e[kk], j0), (t_e[kk], th[j0 + 1], j0 + 1)):
-            near = np.argmin(np.abs(np.nan_to_num(rho[kk, jr], nan=np.inf) - r_e[kk, None]), axis=1)  # the ray's branch nearest the point
-            rl, rh = lo[kk, jr, near], hi[kk, jr, near]
-            brackets.append((kk, a, b_, np.fmin(rl, r_e[kk]), np.fmax(rh, r_e[kk])))
     out_r, out_d, out_q = [], [], []
     for k, t_lo, t_hi, r_lo, r_hi in brackets:
         if k.size == 0:
@@ -833,6 +831,39 @@ def _curve_root(m: FluxMapMachine, wm, w, co, T, s, L, split=None):
     if not out_r:
         return np.zeros(0, int), np.zeros(0), np.zeros(0)
     return np.concatenate(out_r), np.concatenate(out_d), np.concatenate(out_q)
+
+
+def _project(m, d, q, w, co, steps=3):
+    """Onto the voltage limit along the gradient of |v|^2 (Newton steps on g)."""
+    for _ in range(steps):
+        o = _eval(m, d, q, w, co, order=1)
+        with np.errstate(all="ignore"):
+            k = o[6] / (o[7] ** 2 + o[8] ** 2)
+        d, q = d - k * o[7], q - k * o[8]
+    return d, q
+
+
+def _mtpv_side_starts(m, e_d, e_q, w, co, T, s):
+    """Starts for the 2D Newton on (T - T_req, g) on either side of the MTPV point (e_d, e_q):
+    along the limit's tangent by the distance at which the torque's quadratic fall-off there,
+    measured by two points a small step away, reaches the request. Near the MTPV point the
+    limit's ray parametrisation degenerates (rays there are nearly tangent to it) and the 2D
+    Newton started at it is singular; started at these points it is neither."""
+    o = _eval(m, e_d, e_q, w, co, order=1)
+    norm = np.hypot(o[7], o[8])
+    with np.errstate(all="ignore"):
+        t_d, t_q = -o[8] / norm, o[7] / norm
+    h = 1e-3 * np.hypot(e_d, e_q)
+    T0 = o[0]
+    Tpm = []
+    for sg in (1.0, -1.0):
+        d, q = _project(m, e_d + sg * h * t_d, e_q + sg * h * t_q, w, co)
+        Tpm.append(_eval(m, d, q, w, co, order=1)[0])
+    with np.errstate(all="ignore"):
+        kappa = np.abs(Tpm[0] + Tpm[1] - 2 * T0) / h**2
+        delta = np.sqrt(np.maximum(2 * s * (T0 - T), 0.0) / kappa)
+    delta = np.where(np.isfinite(delta), delta, np.nan)
+    return [_project(m, e_d + sg * delta * t_d, e_q + sg * delta * t_q, w, co) for sg in (1.0, -1.0)]
 
 
 def _verify_operating(m: FluxMapMachine, cand, n, w, co, T, L, s):

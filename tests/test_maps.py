@@ -93,7 +93,7 @@ def test_round_trip(map_path, maps):
 
 def test_opens_with_h5py_alone(map_path):
     with h5py.File(map_path, "r") as f:
-        assert f.attrs["schema"] == "pmsm-maps" and f.attrs["schema_version"] == "1.1"
+        assert f.attrs["schema"] == "pmsm-maps" and f.attrs["schema_version"] == "1.2"
         assert "spec_yaml" in f.attrs and len(f.attrs["spec_sha256"]) == 64
         for name in ("created", "generator"):
             assert f.attrs[name]
@@ -403,7 +403,7 @@ def test_regression_magnet_loss_is_in_the_file_and_the_dc_current(seed_map_path,
     not the 361 W of copper and iron alone (the segmented magnets' 24 W of the shipped spec;
     one block per pole: 85 W)."""
     mm = read_map_file(seed_map_path)
-    assert mm.schema_version == "1.1"
+    assert mm.schema_version == "1.2"
     assert mm.loss_components == ("p_copper", "p_iron", "p_magnet")
     assert mm.thermal_loss_basis == ("p_copper", "p_iron", "p_magnet")
     w, t = 2555 * np.pi / 30, 36.0

@@ -1,0 +1,307 @@
+"""Field weakening of a machine given by flux-linkage tables (issue 17, item 4).
+
+Independent references:
+
+- **Linear tables.** Bicubic splines reproduce a linear table exactly, so the tables of a linear
+  dq machine are that machine. Its envelope is compared with the ray-by-ray reference of
+  ``test_field_weakening_reference`` (which shares no code with either solver), to the same
+  1e-6 it holds the linear solver to. Its minimum-current points are compared with the linear
+  solver's (a different algorithm: ellipse parametrisation and closed-form loci, itself checked
+  against that reference and a grid search), and their feasibility with the reference's
+  envelopes.
+- **A saturated machine** with cross-saturation, its flux linkages the gradient of a co-energy
+  (so reciprocal, d psi_d / d i_q = d psi_q / d i_d): against a brute-force search of the same
+  tables over 2.5e5 currents of the half disc. A grid point within the limits bounds the best
+  torque from below (and the least current of a request from above, see the test), and the
+  solver's answer is verified to meet both limits (so it cannot beat the truth): the checks are
+  one-sided and need no tolerance but rounding (1e-9). At standstill the MTPA torque is checked
+  against a 2e5-angle search of each circle (1e-8).
+"""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+from hypothesis import Phase, given, settings
+from hypothesis import strategies as st
+
+from maps.io import read_map_file, write_map_file
+from maps.validate import check_map_file
+from motor_design import field_weakening as fw
+from motor_design import flux_map as fm
+from motor_design.operating_maps import build_maps
+
+from .test_field_weakening import MACHINE_IDS, MACHINES
+from .test_field_weakening_reference import IRON, machine, reference_envelope
+
+ROWS = np.array([0.1, 1 / 3, 0.7, 1.0])
+
+
+def _speeds(m, phase=0.37, n=13, top=8.0):
+    return np.r_[0.0, (np.arange(1, n) - phase) / (n - 1) * top * fw.base_speed(m)]
+
+
+def check_against_reference(m: fw.DQMachine, f: fm.FluxMapMachine, speed, rows=ROWS, rel=1e-6):
+    """The flux-map envelope of the linear machine's tables against the independent reference:
+    1e-6 relative above 5 % of a row's peak, 1e-6 of that 5 % below (as the linear solver is
+    held); every reported point within both limits (evaluated on the linear model)."""
+    S, C = np.meshgrid(speed, m.i_max * rows)
+    for s in (1, -1):
+        e = fm.envelope(f, S, C, sign=s)
+        ref, _ = (x.reshape(S.shape) for x in reference_envelope(m, S.ravel(), C.ravel(), s))
+        got = np.where(e.mode > 0, e.torque, np.nan)
+        peak = np.nanmax(np.abs(ref), axis=1, keepdims=True)
+        err = np.abs(np.nan_to_num(got, nan=1e9) - np.nan_to_num(ref, nan=1e9)) / np.maximum(np.abs(np.nan_to_num(ref)), 0.05 * peak)
+        both_empty = np.isnan(got) & np.isnan(ref)
+        bad = (err > rel) & ~both_empty
+        assert not bad.any(), (s, S[bad][:3], C[bad][:3], got[bad][:3], ref[bad][:3])
+        vd, vq = fw.dq_voltage(m.R_s, m.L_d, m.L_q, m.psi_m, m.pole_pairs * S, e.i_d, e.i_q)
+        on = e.mode > 0
+        assert np.all(vd[on] ** 2 + vq[on] ** 2 <= m.V_max**2 * (1 + 1e-9))
+        assert np.all(np.hypot(e.i_d, e.i_q)[on] <= C[on] * (1 + 1e-9))
+
+
+def check_points_against_linear(m: fw.DQMachine, f: fm.FluxMapMachine, speed, n_torque=41):
+    """Minimum-current points: feasibility identical to the linear solver's and the current
+    equal to 1e-9 of i_max, over torques to 1.05 x the peak, both signs."""
+    top = float(np.max(fw.envelope(m, speed).torque))
+    W, T = np.meshgrid(speed, np.linspace(-1.05, 1.05, n_torque) * top, indexing="ij")
+    a, b = fw.operating_points(m, W, T), fm.operating_points(f, W, T)
+    assert np.array_equal(a.feasible, b.feasible), (W[a.feasible != b.feasible][:3], T[a.feasible != b.feasible][:3])
+    ok = a.feasible
+    np.testing.assert_allclose(b.current[ok], a.current[ok], rtol=0, atol=1e-9 * m.i_max)
+    np.testing.assert_allclose(b.torque_em[ok], a.torque_em[ok], rtol=1e-9, atol=1e-9 * top)
+    np.testing.assert_allclose(b.p_iron[ok], a.p_iron[ok], rtol=1e-9, atol=1e-12)
+
+
+LINEAR = dict(zip(MACHINE_IDS, MACHINES)) | {f"iron-{k}": v for k, v in IRON.items()}
+LINEAR["reverse-saliency"] = machine(0.6, 1.5, 0.2, 3)  # L_q < L_d: MTPA at i_d > 0
+
+
+@pytest.mark.parametrize("name", list(LINEAR))
+def test_linear_tables_give_the_linear_machine(name):
+    """Tables over the whole disc (i_d to +i_max): the envelope of every row and both signs
+    against the independent reference, the minimum-current points against the linear solver."""
+    m = LINEAR[name]
+    f = fm.flux_map_from_dq(m, positive_d=1.0)
+    speed = _speeds(m)
+    check_against_reference(m, f, speed)
+    check_points_against_linear(m, f, speed)
+
+
+machines = st.builds(
+    machine,
+    saliency=st.floats(0.6, 3.0),
+    psi_ratio=st.floats(0.4, 3.0),
+    r_ratio=st.one_of(st.just(0.0), st.floats(0.0, 0.5)),
+    pole_pairs=st.integers(1, 8),
+)
+
+
+@settings(max_examples=12, deadline=None, phases=(Phase.explicit, Phase.reuse, Phase.generate))
+@given(m=machines, phase=st.floats(0.0, 1.0))
+def test_random_linear_tables_against_the_reference(m, phase):
+    """Random machines (saliency 0.6-3, finite and infinite maximum speed, R_s i_max / V_max
+    0-0.5, 1-8 pole pairs), their tables over the whole disc."""
+    f = fm.flux_map_from_dq(m, positive_d=1.0)
+    speed = _speeds(m, phase, n=9)
+    check_against_reference(m, f, speed)
+    check_points_against_linear(m, f, speed, n_torque=21)
+
+
+# --------------------------------------------------------------------------- a saturated machine
+
+P, R_S, V_MAX, I_MAX, PSI_A, L_D, L_Q = 4, 0.02, 100.0, 300.0, 0.05, 0.25e-3, 0.50e-3
+K_SAT = 0.35  # inductances down by 35 % at i_max
+C_CROSS = 0.3 * PSI_A / I_MAX**2  # psi_d down by 15 % of the magnet's at i_q = i_max
+
+
+def coenergy_flux(i_d, i_q):
+    """psi = grad W of the co-energy W = psi_a i_d + P/2 - k P^2 / (4 P0) - c i_d i_q^2 / 2,
+    P = L_d i_d^2 + L_q i_q^2, P0 = (L_d + L_q) i_max^2 / 2: saturating, cross-coupled,
+    reciprocal."""
+    P_ = L_D * i_d**2 + L_Q * i_q**2
+    P0 = 0.5 * (L_D + L_Q) * I_MAX**2
+    psi_d = PSI_A + L_D * i_d * (1 - K_SAT * P_ / P0) - 0.5 * C_CROSS * i_q**2
+    psi_q = L_Q * i_q * (1 - K_SAT * P_ / P0) - C_CROSS * i_d * i_q
+    return psi_d, psi_q
+
+
+@pytest.fixture(scope="module")
+def saturated():
+    i_d = np.linspace(-I_MAX, 0.0, 31)
+    i_q = np.linspace(-I_MAX, I_MAX, 61)
+    D, Q = np.meshgrid(i_d, i_q, indexing="ij")
+    pd, pq = coenergy_flux(D, Q)
+    f = fm.FluxMapMachine(P, R_S, V_MAX, I_MAX, 10e6, 1000.0, i_d, i_q, pd, pq, source="co-energy test model")
+    # the brute force: a grid of the half disc |i| <= i_max, i_d <= 0, on the machine's own tables
+    gd, gq = np.meshgrid(np.linspace(-I_MAX, 0.0, 401), np.linspace(-I_MAX, I_MAX, 801), indexing="ij")
+    keep = np.hypot(gd, gq) <= I_MAX
+    gd, gq = gd[keep], gq[keep]
+    pd, pq = f.flux(gd, gq)
+    T = fw.torque_from_flux(P, pd, pq, gd, gq)
+    v0 = fw.voltage_from_flux(R_S, 0.0, pd, pq, gd, gq)
+    v1 = fw.voltage_from_flux(R_S, 1.0, pd, pq, gd, gq)
+    return f, {"i": np.hypot(gd, gq), "T": T, "v0": v0, "v1": (v1[0] - v0[0], v1[1] - v0[1])}
+
+
+def _feasible(grid, w, I):
+    vd = grid["v0"][0] + w * grid["v1"][0]
+    vq = grid["v0"][1] + w * grid["v1"][1]
+    return (vd**2 + vq**2 <= V_MAX**2) & (grid["i"] <= I)
+
+
+def test_the_tables_are_reciprocal(saturated):
+    f, _ = saturated
+    d, q = np.meshgrid(np.linspace(-280, -10, 7), np.linspace(-280, 280, 9), indexing="ij")
+    j = f._jets(d.ravel(), q.ravel())
+    np.testing.assert_allclose(j[3], j[4], rtol=2e-3, atol=1e-9)  # d psi_d/d i_q = d psi_q/d i_d (spline of a reciprocal map)
+
+
+def test_saturated_mtpa_at_standstill_is_the_best_of_each_circle(saturated):
+    """At zero speed only the current binds: the MTPA torque of each circle, to 1e-8 of a
+    2e5-angle search on the same tables (the half plane the tables cover)."""
+    f, _ = saturated
+    I = np.array([30.0, 100.0, 200.0, 300.0])
+    e = fm.envelope(f, np.zeros(I.size), I)
+    th = np.linspace(np.pi / 2, np.pi, 200001)
+    for k, r in enumerate(I):
+        pd, pq = f.flux(r * np.cos(th), r * np.sin(th))
+        best = np.max(fw.torque_from_flux(P, pd, pq, r * np.cos(th), r * np.sin(th)))
+        assert e.torque[k] == pytest.approx(best, rel=1e-8)
+        assert e.mode[k] == 1
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_saturated_envelope_against_a_brute_force_search(saturated, sign):
+    """Speeds through all three regimes and four currents: the solver's torque is at least the
+    best grid point's (1e-9 of the peak) and its point meets both limits; where a grid point is
+    within the limits the envelope is not empty."""
+    f, grid = saturated
+    speed = np.r_[0.0, np.linspace(50.0, 2400.0, 24)]
+    for I in (0.1 * I_MAX, I_MAX / 3, 0.7 * I_MAX, I_MAX):
+        e = fm.envelope(f, speed, I, sign=sign)
+        peak = np.max(np.abs(e.torque))
+        for k, w in enumerate(speed):
+            ok = _feasible(grid, P * w, I)
+            if not ok.any():
+                continue  # a lens thinner than the grid: nothing to compare
+            best = sign * np.max(sign * grid["T"][ok])
+            assert e.mode[k] > 0, (I, w)
+            assert sign * e.torque[k] >= sign * best - 1e-9 * peak, (I, w, e.torque[k], best)
+            pd, pq = f.flux(e.i_d[k], e.i_q[k])
+            vd, vq = fw.voltage_from_flux(R_S, P * w, pd, pq, e.i_d[k], e.i_q[k])
+            assert vd**2 + vq**2 <= V_MAX**2 * (1 + 1e-9) and np.hypot(e.i_d[k], e.i_q[k]) <= I * (1 + 1e-9)
+    assert {1, 2, 3} <= set(np.unique(fm.envelope(f, speed, I_MAX).mode))  # all three regimes occur
+
+
+def test_saturated_minimum_current_against_a_brute_force_search(saturated):
+    """Minimum-current points of a speed-torque grid. The disc envelope E(r) (the best torque
+    within |i| <= r and the voltage limit) grows with r and the minimum current of a request is
+    the least r with E(r) >= T_req; a grid point within the limits that reaches the request
+    therefore bounds it from above. So: each feasible point meets its torque and both limits
+    (verified here) with no more current than any such grid point (1e-9 of i_max: rounding), and
+    a request the solver calls infeasible is reached by no grid point within the limits."""
+    f, grid = saturated
+    speed = np.array([0.0, 200.0, 600.0, 1000.0, 1500.0, 2200.0])
+    top = float(np.max(fm.envelope(f, speed).torque))
+    W, T = np.meshgrid(speed, np.linspace(-1.0, 1.0, 21) * top, indexing="ij")
+    op = fm.operating_points(f, W, T)
+    assert op.feasible.mean() > 0.5 and {1, 2} <= set(np.unique(op.mode))
+    pd, pq = f.flux(np.nan_to_num(op.i_d), np.nan_to_num(op.i_q))
+    t = fw.torque_from_flux(P, pd, pq, op.i_d, op.i_q)
+    np.testing.assert_allclose(t[op.feasible], T[op.feasible], rtol=0, atol=1e-8 * top)
+    vd, vq = fw.voltage_from_flux(R_S, P * W, pd, pq, op.i_d, op.i_q)
+    assert np.all((vd**2 + vq**2)[op.feasible] <= V_MAX**2 * (1 + 1e-9))
+    for (k, j), w in np.ndenumerate(W):
+        s = 1.0 if T[k, j] >= 0 else -1.0
+        reach = _feasible(grid, P * w, I_MAX) & (s * grid["T"] >= s * T[k, j])
+        if op.feasible[k, j]:
+            assert op.current[k, j] <= I_MAX * (1 + 1e-9)
+            if reach.any():
+                assert op.current[k, j] <= np.min(grid["i"][reach]) + 1e-9 * I_MAX, (w, T[k, j])
+        else:
+            assert not reach.any(), (w, T[k, j])
+
+
+def test_an_optimum_on_the_tables_edge(saturated):
+    """Reverse saliency (L_q < L_d) puts the MTPA point at i_d > 0, outside tables that end at
+    i_d = 0: the answer is the best point of the tables (on their edge, i_d = 0), never a value
+    the splines would give beyond it."""
+    m = machine(0.6, 1.5, 0.0, 3)
+    f = fm.flux_map_from_dq(m)  # i_d <= 0 only
+    e = fm.envelope(f, np.zeros(3), m.i_max * np.array([0.3, 0.6, 1.0]))
+    np.testing.assert_allclose(e.i_d, 0.0, atol=1e-9 * m.i_max)
+    np.testing.assert_allclose(e.torque, 1.5 * m.pole_pairs * m.psi_m * m.i_max * np.array([0.3, 0.6, 1.0]), rtol=1e-12)
+    op = fm.operating_points(f, 0.0, 0.5 * e.torque[-1])
+    assert op.i_d == pytest.approx(0.0, abs=1e-9 * m.i_max) and op.current == pytest.approx(0.5 * m.i_max, rel=1e-9)
+
+
+# --------------------------------------------------------------------------- maps and the map file
+
+
+def test_maps_from_tables_conserve_power_and_say_their_model(saturated, tmp_path):
+    """build_maps on a flux-map machine: P_el = T w + p_loss at every feasible point, the map
+    file's /machine model is flux_map, /flux_map holds the tables, and the file reads back."""
+    f, _ = saturated
+    mp = build_maps(f, 150.0, [5e6, 10e6], 5e6, n_speed=21, n_torque=21)
+    g, ok = mp.grid, mp.feasible
+    W = np.broadcast_to(mp.speed[:, None], ok.shape)
+    T = np.broadcast_to(mp.torque[None, :], ok.shape)
+    p_el = 1.5 * (g["v_d"] * g["i_d"] + g["v_q"] * g["i_q"])
+    np.testing.assert_allclose(p_el[ok], (T * W + g["p_loss"])[ok], rtol=1e-9, atol=1e-6)
+    path = write_map_file(tmp_path / "maps.h5", mp, "spec: test\n", "test")
+    assert check_map_file(path) == []
+    mm = read_map_file(path)
+    assert mm.model == "flux_map" and mm.machine["flux_map_source"] == "co-energy test model"
+    np.testing.assert_array_equal(mm.flux_map["psi_d"], f.psi_d)
+    with h5py.File(path, "r+") as h:
+        h["flux_map/psi_q"][0, 0] = np.nan
+    assert any("/flux_map/psi_q" in p for p in check_map_file(path))
+
+
+def test_a_linear_map_file_says_dq_linear(tmp_path):
+    m = MACHINES[0]
+    mp = build_maps(m, 2 * m.V_max, [m.current_density_max], m.current_density_max / 2, n_speed=11, n_torque=11)
+    mm = read_map_file(write_map_file(tmp_path / "maps.h5", mp, "", "test"))
+    assert mm.model == "dq_linear" and mm.flux_map is None
+
+
+# --------------------------------------------------------------------------- bad tables
+
+
+def _table(**kw):
+    i_d, i_q = np.linspace(-300, 0, 7), np.linspace(-300, 300, 9)
+    D, Q = np.meshgrid(i_d, i_q, indexing="ij")
+    args = dict(pole_pairs=4, R_s=0.01, V_max=100.0, i_max=300.0, current_density_max=10e6, speed_max=1000.0,
+                i_d=i_d, i_q=i_q, psi_d=0.05 + 1e-4 * D, psi_q=2e-4 * Q)  # fmt: skip
+    args.update(kw)
+    return fm.FluxMapMachine(**args)
+
+
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        (dict(i_max=400.0), "does not cover the half disc"),
+        (dict(i_d=np.linspace(0, -300, 7)), "strictly increasing"),
+        (dict(psi_d=np.full((7, 9), np.nan)), "psi_d holds 63 non-finite"),
+        (dict(psi_q=np.zeros((9, 7))), "psi_q has shape (9, 7)"),
+        (dict(i_q=np.linspace(-300, 300, 3), psi_d=np.zeros((7, 3)), psi_q=np.zeros((7, 3))), "at least 4"),
+        (dict(psi_d=np.full((7, 9), -0.05)), "psi_d at zero current"),
+        (dict(V_max=float("inf")), "V_max = inf"),
+        (dict(R_s=-1.0), "R_s = -1.0"),
+    ],
+)
+def test_bad_tables_are_refused_in_one_line(kw, message):
+    with pytest.raises(ValueError, match=None) as exc:
+        _table(**kw)
+    assert message in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_currents_beyond_the_tables_are_refused():
+    f = _table()
+    with pytest.raises(ValueError, match="beyond the table's reach"):
+        fm.envelope(f, [0.0], 301.0)
+    with pytest.raises(ValueError, match="beyond the table's reach"):
+        fm.operating_points(f, 0.0, 1.0, current_limit=400.0)

@@ -74,11 +74,15 @@ def write_outputs(res, out_dir: Path, quiet: bool = True) -> list[Path]:
 
         from maps.validate import check_map_file
 
-        written.append(write_map_file(out_dir / "maps.h5", res.maps, res.spec_text, meta["generator"]))
-        found = check_map_file(written[-1])
-        if found:
-            more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
-            raise DesignError(f"the machine's maps are not a result: {found[0]}{more}")
+        sets = [("maps.h5", res.maps, "the machine's maps")]
+        if res.fem is not None and res.fem.maps is not None:
+            sets.append(("maps_fem.h5", res.fem.maps, "the field solution's maps"))
+        for name, maps, what in sets:
+            written.append(write_map_file(out_dir / name, maps, res.spec_text, meta["generator"]))
+            found = check_map_file(written[-1])
+            if found:
+                more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
+                raise DesignError(f"{what} are not a result: {found[0]}{more}")
     for name, data in files.items():
         written.append(atomic_write_bytes(out_dir / name, data))
     return written
@@ -147,7 +151,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if not args.quiet:
         sys.stderr.write(f"wrote {len(files)} files to {out_dir}/ (report.md, design.json, maps.h5, figures"
-                         + (", fem.json" if res.fem is not None else "") + ")\n")
+                         + (", fem.json" if res.fem is not None else "")
+                         + (", maps_fem.h5" if res.fem is not None and res.fem.maps is not None else "") + ")\n")
     return 0
 
 if __name__ == "__main__":  # pragma: no cover

@@ -28,6 +28,7 @@ from thermal.stage import ThermalResult, run_thermal
 
 from . import analysis
 from .field_weakening import DQMachine, envelope
+from .flux_map import FluxMapMachine
 from .geometry import MachineMesh, build_meshes, cross_section
 from .materials import STEELS
 from .operating_maps import build_maps
@@ -112,6 +113,10 @@ class FemStage:
     result: object  # motor_design.fem.study.FEMResult
     compared: dict  # quantity -> {fem, analytic, rel_diff}
     seed: dict | None
+    machine: FluxMapMachine | None = None  # with fem.operating_maps: the field solution's flux-map machine
+    maps: OperatingMaps | None = None  # ... its operating maps (maps_fem.h5)
+    maps_compared: dict | None = None  # ... against the analytic maps: quantity -> {fem, analytic, rel_diff}
+    analytic_maps: OperatingMaps | None = None  # the maps stage's, for the comparison figure
 
 
 # --------------------------------------------------------------------------- the result
@@ -383,17 +388,21 @@ def _magnet_loss_model(spec: Spec, win: WindingStage):
 def maps_stage(spec: Spec | MachineSpec, mach: MachineStage, win: WindingStage | None = None) -> MapsStage:
     """Seed 3.5.2, 3.5.4: torque envelopes and maps over (speed, signed torque), every loss
     (copper, iron and, for a designed machine whose spec models it, magnet) in ``p_loss``."""
-    m = mach.machine
+    return MapsStage(_maps_of(spec, mach.machine, dict(mach.attrs), win))
+
+
+def _maps_of(spec: Spec | MachineSpec, m, attrs: dict, win: WindingStage | None) -> OperatingMaps:
+    """The operating maps of machine ``m`` (linear dq or flux-map) on the spec's grid."""
     if isinstance(spec, MachineSpec):
         j_cont = spec.machine.current_density_peak * spec.machine.current_rms_continuous_A / spec.machine.current_rms_peak_A
         magnet = None
     else:
         j_cont = spec.motor.current_density_continuous
         magnet = _magnet_loss_model(spec, win)
-    return MapsStage(build_maps(
+    return build_maps(
         m, spec.supply.dc_voltage, spec.maps.current_density_list(m.current_density_max), j_cont,
-        n_speed=spec.maps.n_speed, n_torque=spec.maps.n_torque, machine_attrs=dict(mach.attrs), magnet_loss=magnet,
-    ))  # fmt: skip
+        n_speed=spec.maps.n_speed, n_torque=spec.maps.n_torque, machine_attrs=attrs, magnet_loss=magnet,
+    )  # fmt: skip
 
 
 def thermal_stage(spec: Spec, win: WindingStage, geo: GeometryStage, mach: MachineStage, maps: MapsStage) -> ThermalStage:
@@ -445,9 +454,57 @@ def _noop(_stage: str) -> None:
     pass
 
 
-def fem_stage(spec: Spec, win: WindingStage, progress: Callable[[str], None] = _noop) -> FemStage:
+def fem_flux_map_machine(flux_maps: dict, m: DQMachine, end_winding: float, source: str) -> FluxMapMachine:
+    """The flux-map machine of a field solution's flux-linkage maps (``FEMResult.maps``): the
+    tables plus the end winding's linear inductance, which a 2D field has not; resistance,
+    limits and iron data those of the dq machine ``m``."""
+    D, Q = np.meshgrid(flux_maps["i_d"], flux_maps["i_q"], indexing="ij")
+    iron = {k: getattr(m, k) for k in ("mass_teeth", "mass_yoke", "B_teeth", "B_yoke", "magnetizing_fraction", "k_h", "alpha", "k_e", "k_a")}
+    return FluxMapMachine(
+        pole_pairs=m.pole_pairs, R_s=m.R_s, V_max=m.V_max, i_max=m.i_max, current_density_max=m.current_density_max,
+        speed_max=m.speed_max, i_d=flux_maps["i_d"], i_q=flux_maps["i_q"], psi_d=flux_maps["psi_d"] + end_winding * D,
+        psi_q=flux_maps["psi_q"] + end_winding * Q, source=source, **iron,
+    )  # fmt: skip
+
+
+def _base_speed_of(mp: OperatingMaps) -> float:
+    """The first grid speed at which the peak envelope leaves MTPA (rad/s; the last speed if never)."""
+    mode = mp.envelope["mode"][mp.envelope_row(mp.current_density_peak)]
+    out = np.flatnonzero(mode != 1)
+    return float(mp.envelope_speed[out[0]] if out.size else mp.envelope_speed[-1])
+
+
+def compare_maps(fem: OperatingMaps, analytic: OperatingMaps) -> dict:
+    """The operating maps of the field solution against the analytic ones: envelope torques and
+    powers, the base speed, and the efficiency where both are feasible."""
+    from .fem.study import compared
+
+    out = {}
+    for name, mp in (("fem", fem), ("analytic", analytic)):
+        kp, kc = mp.envelope_row(mp.current_density_peak), mp.envelope_row(mp.current_density_continuous)
+        e = mp.envelope
+        out[name] = {
+            "peak_torque": float(np.nanmax(e["torque_max"][kp])), "peak_generating_torque": float(np.nanmin(e["torque_min"][kp])),
+            "peak_power": float(np.nanmax(e["power_max"][kp])), "torque_at_max_speed": float(np.nan_to_num(e["torque_max"][kp][-1])),
+            "continuous_current_torque": float(np.nanmax(e["torque_max"][kc])), "base_speed": _base_speed_of(mp),
+            "max_efficiency": float(np.nanmax(mp.grid["efficiency"])),
+            "feasible_fraction": float(np.mean(mp.feasible)),
+        }  # fmt: skip
+    both = fem.feasible & analytic.feasible & np.isfinite(fem.grid["efficiency"]) & np.isfinite(analytic.grid["efficiency"])
+    res = {k: compared(out["fem"][k], out["analytic"][k]) for k in out["fem"]}
+    d = (fem.grid["efficiency"] - analytic.grid["efficiency"])[both]
+    res["efficiency_difference_mean"] = float(np.mean(d)) if d.size else float("nan")
+    res["efficiency_difference_min"] = float(np.min(d)) if d.size else float("nan")
+    res["efficiency_difference_max"] = float(np.max(d)) if d.size else float("nan")
+    return res
+
+
+def fem_stage(spec: Spec, win: WindingStage, progress: Callable[[str], None] = _noop, mach: MachineStage | None = None,
+              maps: MapsStage | None = None) -> FemStage:
     """The 2D finite-element check of the designed machine (``motor_design.fem``): its
-    field solution beside the analytic psi_m, L_d, L_q and torque the maps are built on."""
+    field solution beside the analytic psi_m, L_d, L_q and torque the maps are built on; with
+    ``fem.operating_maps`` (and the machine and maps stages given) also the operating maps of
+    the field solution's flux-linkage maps, beside the analytic ones."""
     from .fem.magnetostatics import steel_curve
     from .fem.study import FEMSettings, compared, run_fem, seed_table_3_14
 
@@ -487,7 +544,19 @@ def fem_stage(spec: Spec, win: WindingStage, progress: Callable[[str], None] = _
                                    progress=lambda what: progress(f"fem: {what}"))  # fmt: skip
         except (ValueError, RuntimeError) as exc:
             raise DesignError(f"fem.seed_reference: {exc}") from exc
-    return FemStage(res, cmp, seed)
+    if not (f.operating_maps and mach is not None and maps is not None):
+        return FemStage(res, cmp, seed)
+    progress("fem: operating maps from the flux-linkage maps")
+    source = (f"2D field solution (motor_design.fem), {mp['psi_d'].shape[0]} x {mp['psi_d'].shape[1]} currents, "
+              f"{len(mp['positions'])} rotor positions averaged, magnets at {f.magnet_temperature_C:g} degC, "
+              f"end winding {1e6 * e.inductance.end_winding:.2f} uH added")  # fmt: skip
+    try:
+        fm = fem_flux_map_machine(mp, mach.machine, e.inductance.end_winding, source)
+        attrs = dict(mach.attrs) | {"source": "designed; maps from the 2D field solution's flux-linkage maps"}
+        fmaps = _maps_of(spec, fm, attrs, win)
+    except (ValueError, RuntimeError) as exc:
+        raise DesignError(f"fem.operating_maps: {exc}") from exc
+    return FemStage(res, cmp, seed, fm, fmaps, compare_maps(fmaps, maps.maps), maps.maps)
 
 
 def _design_stages(spec: Spec, progress, fem: bool = False):
@@ -512,7 +581,7 @@ def _design_stages(spec: Spec, progress, fem: bool = False):
     yield "thermal", {"thermal": thermal_stage(spec, win, geo, mach, mp)}
     if fem:
         progress("fem")
-        yield "fem", {"fem": fem_stage(spec, win, progress)}
+        yield "fem", {"fem": fem_stage(spec, win, progress, mach, mp)}
 
 
 def _machine_stages(spec: MachineSpec, progress):

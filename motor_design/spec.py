@@ -429,6 +429,11 @@ class FemSpec(_Model):
     map_positions: int = Field(2, ge=1, le=24, description="Rotor positions averaged per map point.")
     magnet_temperature_C: float = Field(20.0, ge=-40, le=250, description="Magnet temperature of the field solution (the analytic psi_m is at 20 degC).")
     seed_reference: bool = Field(False, description="Also solve the seed's Table 3.14 geometry and compare with its Table 3.10.")
+    operating_maps: bool = Field(
+        False,
+        description="Also build the operating maps from the field solution's flux-linkage maps (maps_fem.h5, the saturated "
+        "machine; the analytic maps.h5 stays the design's), with the analytic end-winding inductance added.",
+    )
 
     @field_validator("map_points")
     @classmethod
@@ -436,6 +441,12 @@ class FemSpec(_Model):
         if v % 2 == 0:
             raise ValueError("must be odd (i_q = 0 on the grid)")
         return v
+
+    @model_validator(mode="after")
+    def _tables_for_maps(self):
+        if self.operating_maps and self.map_points < 5:
+            raise ValueError(f"map_points = {self.map_points} with operating_maps: at least 5 (bicubic tables need 4 per axis)")
+        return self
 
 
 class Spec(_Model):

@@ -268,7 +268,7 @@ def test_design_motor_fem_writes_the_comparison(tmp_path, seed_spec_text):
 
     data = yaml.safe_load(seed_spec_text)
     data["fem"] = {"no_load_positions": 12, "cogging_positions": 6, "current_angles": 7, "ripple_positions": 3,
-                   "map_points": 3, "map_positions": 1, "seed_reference": True}  # fmt: skip
+                   "map_points": 5, "map_positions": 1, "seed_reference": True, "operating_maps": True}  # fmt: skip
     spec = tmp_path / "spec.yaml"
     spec.write_text(yaml.safe_dump(data, sort_keys=False))
     out = tmp_path / "out"
@@ -287,8 +287,26 @@ def test_design_motor_fem_writes_the_comparison(tmp_path, seed_spec_text):
         assert abs(beta[int(np.argmax(curve["torque"]))]) <= 30.0 + 1e-9
     report = (out / "report.md").read_text()
     assert "## Finite-element check" in report and "Table 3.14 machine" in report
-    for fig in ("fem_field.png", "fem_no_load.png", "fem_torque.png", "fem_flux_maps.png"):
+    for fig in ("fem_field.png", "fem_no_load.png", "fem_torque.png", "fem_flux_maps.png", "fem_envelope.png"):
         assert (out / fig).stat().st_size > 10_000 and f"]({fig})" in report
+    # the operating maps of the field solution: a valid map file that says its model, beside the analytic one
+    from maps.io import read_map_file
+    from maps.validate import check_map_file
+
+    assert check_map_file(out / "maps_fem.h5") == []
+    fm, lin = read_map_file(out / "maps_fem.h5"), read_map_file(out / "maps.h5")
+    assert fm.model == "flux_map" and lin.model == "dq_linear"
+    assert fm.flux_map["psi_d"].shape == (5, 5) and "2D field solution" in fm.flux_map["source"]
+    ops = fem["operating_maps"]["compared"]
+    assert ops["peak_torque"]["analytic"] == pytest.approx(float(np.nanmax(lin.envelope["torque_max"])), rel=1e-12)
+    assert ops["peak_torque"]["fem"] == pytest.approx(float(np.nanmax(fm.envelope["torque_max"])), rel=1e-12)
+    # the flux-map machine's standstill torque is its tables' 1.5 p (psi_d i_q - psi_q i_d) at i_max, the
+    # best angle: within the tables' own torque at (0, i_max) and the saturating machine's analytic value
+    k = int(np.argmax(fm.flux_map["i_q"]))
+    p = int(fm.machine["pole_pairs"])
+    t_q_axis = 1.5 * p * fm.flux_map["psi_d"][-1, k] * fm.flux_map["i_q"][k]
+    assert t_q_axis * (1 - 1e-9) <= ops["peak_torque"]["fem"] < ops["peak_torque"]["analytic"]
+    assert "Operating maps from the field solution" in report
 
 
 def test_a_solve_that_does_not_converge_is_no_result(seed_fem):
@@ -321,4 +339,11 @@ def test_fem_settings_the_machine_cannot_take_are_one_line_exit_2(tmp_path, caps
     assert main([str(EXAMPLES / "seed_table_3_10.yaml"), "-o", str(out), "-q", "--fem"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--fem:" in err[0] and "machine:" in err[0], err
+    assert not out.exists()
+    # operating maps from tables too small for bicubic splines: refused when the spec is read
+    data["fem"] = {"operating_maps": True, "map_points": 3}
+    spec.write_text(yaml.safe_dump(data, sort_keys=False).replace("from: vehicle/", f"from: {EXAMPLES}/vehicle/"))
+    assert main([str(spec), "-o", str(out), "-q", "--fem"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "fem" in err[0] and "map_points = 3 with operating_maps" in err[0], err
     assert not out.exists()

@@ -43,6 +43,9 @@ def fem_data(stage) -> dict:
     }  # fmt: skip
     if stage.seed is not None:
         out["seed_table_3_14"] = stage.seed
+    if stage.maps_compared is not None:
+        out["operating_maps"] = {"file": "maps_fem.h5", "model": "flux_map", "source": stage.machine.source,
+                                 "compared": stage.maps_compared}  # fmt: skip
     return _plain(out)
 
 
@@ -102,6 +105,25 @@ def fem_markdown(stage) -> str:
               "curve are not given (this machine takes the spec's shoe, slot opening and M400-50A, and eq 3.88's magnet), "
               "and its L_d depends on the frame: read as power-invariant (seed-guide erratum 7) it is 25.5 uH in "
               "this frame, read as it stands 17 uH, and the field solution lies between the two."]  # fmt: skip
+    if stage.maps_compared is not None:
+        mc = stage.maps_compared
+        rpm = 30 / np.pi
+        rows = [("peak torque [N m]", "peak_torque", 1.0), ("peak generating torque [N m]", "peak_generating_torque", 1.0),
+                ("peak power [kW]", "peak_power", 1e-3), ("base speed at i_max [rpm]", "base_speed", rpm),
+                ("torque at the top speed [N m]", "torque_at_max_speed", 1.0),
+                ("torque at the continuous current [N m]", "continuous_current_torque", 1.0),
+                ("best efficiency", "max_efficiency", 1.0), ("feasible share of the grid", "feasible_fraction", 1.0)]  # fmt: skip
+        L += ["", "### Operating maps from the field solution (`maps_fem.h5`)", "",
+              "The field-weakening solver run on the flux-linkage maps (bicubic tables, the end winding added), on the "
+              "same grid and with the same losses as `maps.h5`: the saturated machine beside the linear dq model.", "",
+              "| quantity | flux-map machine | linear dq model | difference |", "|---|---|---|---|"]  # fmt: skip
+        for label, k, sc in rows:
+            v = mc[k]
+            L.append(f"| {label} | {sc * v['fem']:.4g} | {sc * v['analytic']:.4g} | {100 * v['rel_diff']:+.1f} % |")
+        L += ["", f"Efficiency where both are feasible: the field solution's is {100 * mc['efficiency_difference_mean']:+.2f} "
+              f"points from the linear model's on average ({100 * mc['efficiency_difference_min']:+.1f} to "
+              f"{100 * mc['efficiency_difference_max']:+.1f}). `maps.h5` stays the design's map file (its thermal maps are "
+              "built on it); `maps_fem.h5` has no thermal group."]  # fmt: skip
     return "\n".join(L) + "\n"
 
 
@@ -172,4 +194,28 @@ def fem_figures(stage) -> dict:
     ax.set_aspect("equal")
     ax.set(title=f"|B| and flux lines at {rp['current']:.0f} A, {np.degrees(b):.0f} deg", xlabel="x [m]", ylabel="y [m]")
     png(fig, "fem_field.png")
+    if stage.maps is not None and stage.analytic_maps is not None:
+        png(_envelope_figure(stage.maps, stage.analytic_maps, plt), "fem_envelope.png")
     return out
+
+
+def _envelope_figure(fem, analytic, plt):
+    """The peak and continuous envelopes of both models, and the efficiency difference map."""
+    rpm = 30 / np.pi
+    fig, ax = plt.subplots(1, 2, figsize=(13, 4.5))
+    for mp, style, label in ((analytic, "--", "linear dq model"), (fem, "-", "flux-map machine (FEM)")):
+        for J, colour in ((mp.current_density_peak, "C3"), (mp.current_density_continuous, "C0")):
+            k = mp.envelope_row(J)
+            ax[0].plot(mp.envelope_speed * rpm, mp.envelope["torque_max"][k], style, color=colour, label=f"{label}, {J:g} A/mm^2")
+            ax[0].plot(mp.envelope_speed * rpm, mp.envelope["torque_min"][k], style, color=colour)
+    ax[0].axhline(0, color="k", lw=0.5)
+    ax[0].set(xlabel="speed [rpm]", ylabel="shaft torque [N m]", title="torque envelopes")
+    ax[0].legend(fontsize=7)
+    d = 100 * (fem.grid["efficiency"] - analytic.grid["efficiency"])
+    W, T = np.meshgrid(fem.speed * rpm, fem.torque, indexing="ij")
+    lim = float(np.nanpercentile(np.abs(d), 98)) if np.isfinite(d).any() else 1.0  # the low-power corners would swamp the scale
+    d = np.clip(d, -lim, lim)
+    cs = ax[1].contourf(W, T, d, 21, cmap="RdBu", vmin=-lim, vmax=lim)
+    fig.colorbar(cs, ax=ax[1], label="efficiency, FEM less linear [points]")
+    ax[1].set(xlabel="speed [rpm]", ylabel="shaft torque [N m]", title="efficiency difference")
+    return fig

@@ -21,7 +21,9 @@ from thermal.solve import Losses
 from thermal.stage import PointResponse, ThermalResult, point_response
 
 from . import seed_reference as seed
+from . import flux_map
 from .field_weakening import DQMachine, base_speed, envelope, mtpa_current, voltage_ellipse
+from .flux_map import FluxMapMachine
 from .geometry import CrossSection
 from .requirements import hill_start_torque
 from .sizing import Geometry
@@ -133,14 +135,34 @@ def _circle_diagram(m: DQMachine, mp: OperatingMaps, i_cont: float, w_b: float) 
     )  # fmt: skip
 
 
-def maps_report(m: DQMachine, mp: OperatingMaps) -> MapsReport:
-    """The envelope's figures, the base speeds and the circle diagram of machine ``m``."""
+def _flux_map_circle_diagram(m: FluxMapMachine, mp: OperatingMaps, i_cont: float, w_b: float) -> CircleDiagram:
+    """The circle diagram of a flux-map machine: its voltage limits, torque curves and MTPA locus
+    within the tables, the envelope's trajectory."""
+    speeds = [w for w in (w_b, 1.5 * w_b, 2.5 * w_b, 4 * w_b, m.speed_max) if 0 < w <= m.speed_max * (1 + 1e-9)]
+    ellipses = tuple((w, *flux_map.voltage_curve(m, w)) for w in speeds)
+    lim = 1.35 * m.i_max
+    i_d = np.linspace(-lim, lim, 400)
+    top = np.nanmax(mp.envelope["torque_max"])
+    curves = tuple((float(T), flux_map.torque_curve(m, T, i_d)) for T in np.linspace(0.25, 1.0, 4) * top)
+    md, mq = flux_map.mtpa_locus(m, np.linspace(0, m.i_max, 50))
+    env = flux_map.envelope(m, np.linspace(0, m.speed_max, 300))
+    return CircleDiagram(
+        current_peak=m.i_max, current_continuous=i_cont, extent=lim, ellipses=ellipses, torque_i_d=i_d,
+        torque_curves=curves, mtpa_i_d=md, mtpa_i_q=mq, trajectory_i_d=env.i_d, trajectory_i_q=env.i_q,
+        trajectory_mode=env.mode, centre_i_d=-m.psi_m / m.L_d,
+    )  # fmt: skip
+
+
+def maps_report(m: DQMachine | FluxMapMachine, mp: OperatingMaps) -> MapsReport:
+    """The envelope's figures, the base speeds and the circle diagram of machine ``m`` (a
+    linear dq machine, or a flux-map machine: its L_d the incremental one at zero current)."""
     env = mp.envelope
     kp, kc = mp.envelope_row(mp.current_density_peak), mp.envelope_row(mp.current_density_continuous)
     i_cont = m.i_max * mp.current_density_continuous / mp.current_density_peak
     m0 = replace(m, R_s=0.0)
-    w_b = base_speed(m)
-    speeds = BaseSpeeds(w_b, base_speed(m, i_cont), base_speed(m0), base_speed(m0, i_cont))
+    bs, circle = (flux_map.base_speed, _flux_map_circle_diagram) if isinstance(m, FluxMapMachine) else (base_speed, _circle_diagram)
+    w_b = bs(m)
+    speeds = BaseSpeeds(w_b, bs(m, i_cont), bs(m0), bs(m0, i_cont))
     return MapsReport(
         current_peak=m.i_max, current_continuous=i_cont, characteristic_current=m.psi_m / m.L_d,
         peak_torque=float(np.nanmax(env["torque_max"][kp])), continuous_torque=float(np.nanmax(env["torque_max"][kc])),
@@ -149,7 +171,7 @@ def maps_report(m: DQMachine, mp: OperatingMaps) -> MapsReport:
         generating_torque_at_max_speed=float(env["torque_min"][kp][-1]),
         speed_max=float(mp.envelope_speed[-1]), feasible_fraction=float(mp.feasible.mean()),
         envelope_modes=tuple((k, int(np.count_nonzero(env["mode"][kp] == k))) for k in (1, 2, 3)),
-        base_speeds=speeds, circle=_circle_diagram(m, mp, i_cont, w_b),
+        base_speeds=speeds, circle=circle(m, mp, i_cont, w_b),
     )  # fmt: skip
 
 

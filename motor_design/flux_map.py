@@ -911,3 +911,40 @@ def mtpa_locus(m: FluxMapMachine, currents):
 def _unique(a):
     u, inv = np.unique(a, return_inverse=True)
     return u, inv.ravel()
+
+
+def base_speed(m: FluxMapMachine, current=None, sign: int = 1) -> float:
+    """Mechanical speed [rad/s] up to which the envelope of ``current`` (default ``i_max``) is
+    in MTPA (mode 1): bisection on the envelope's mode to 1e-9 of the speed (0 when the current
+    meets the voltage limit at standstill)."""
+    I = float(m.i_max if current is None else current)
+
+    def mtpa(w):
+        return envelope(m, np.array([w]), I, sign=sign).mode[0] == 1
+
+    if not mtpa(0.0):
+        return 0.0
+    lo, hi = 0.0, max(m.V_max / (m.pole_pairs * m.psi_m), 1e-6)  # the no-load voltage reaches the limit there
+    while mtpa(hi) and hi < 1e9:
+        lo, hi = hi, 2 * hi
+    while hi - lo > 1e-9 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if mtpa(mid) else (lo, mid)
+    return lo
+
+
+def torque_curve(m: FluxMapMachine, torque: float, i_d):
+    """i_q >= 0 on the curve T_em(i_d, i_q) = torque at each i_d [A] (NaN where the tables do not
+    reach it): a monotone interpolation of T_em sampled along i_q."""
+    i_d = np.asarray(i_d, float)
+    q = np.linspace(0.0, m.i_q[-1], 401)
+    D, Q = np.meshgrid(i_d, q, indexing="ij")
+    inside = _inside(m, D, Q)
+    pd, pq = m.flux(np.clip(D, m.i_d[0], m.i_d[-1]), Q)
+    T = np.where(inside, torque_from_flux(m.pole_pairs, pd, pq, D, Q), np.nan)
+    out = np.full(i_d.size, np.nan)
+    for k in range(i_d.size):
+        t = np.fmax.accumulate(np.nan_to_num(T[k], nan=-np.inf))
+        if np.isfinite(t[-1]) and t[-1] >= torque and np.all(np.isfinite(T[k])):
+            out[k] = np.interp(torque, t, q) if np.all(np.diff(t) > 0) else q[np.argmax(t >= torque)]
+    return out

@@ -243,8 +243,9 @@ def maps_copper_temperature(spec, parameters) -> float:
     return parameters.resistance_temperature_C if t is None else float(t)
 
 
-def dq_machine_from_params(spec: MachineSpec) -> DQMachine:
-    """The dq model of a machine given by its parameters."""
+def dq_machine_from_params(spec: MachineSpec) -> DQMachine | FluxMapMachine:
+    """The dq model of a machine given by its parameters, or the flux-map machine of its
+    tables (``machine.flux_map``)."""
     p, sup = spec.machine, spec.supply
     iron = {}
     if p.iron is not None:
@@ -254,6 +255,18 @@ def dq_machine_from_params(spec: MachineSpec) -> DQMachine:
             mass_teeth=st.teeth_mass_kg, mass_yoke=st.yoke_mass_kg, B_teeth=st.B_teeth_T, B_yoke=st.B_yoke_T,
             magnetizing_fraction=st.magnetizing_fraction, k_h=steel.k_h, alpha=steel.alpha, k_e=steel.k_e, k_a=steel.k_a,
         )  # fmt: skip
+    if p.flux_map is not None:
+        t, L_ew = p.flux_map.tables, p.flux_map.end_winding_inductance
+        D, Q = np.meshgrid(t["i_d"], t["i_q"], indexing="ij")
+        source = t["source"] + (f", end winding {1e6 * L_ew:g} uH added" if L_ew else "")
+        try:
+            return FluxMapMachine(
+                pole_pairs=p.pole_pairs, R_s=p.R_s, V_max=sup.phase_voltage_peak, i_max=np.sqrt(2) * p.current_rms_peak_A,
+                current_density_max=p.current_density_peak, speed_max=p.speed_max, i_d=t["i_d"], i_q=t["i_q"],
+                psi_d=t["psi_d"] + L_ew * D, psi_q=t["psi_q"] + L_ew * Q, source=source, **iron,
+            )  # fmt: skip
+        except ValueError as e:  # tables that do not cover the current limit, a magnet not on +d
+            raise DesignError(f"machine.flux_map: {e}") from None
     k = p.inductance_scale
     return DQMachine(
         pole_pairs=p.pole_pairs, R_s=p.R_s, L_d=k * p.L_d, L_q=k * p.L_q, psi_m=p.psi_m,

@@ -18,6 +18,7 @@ from pydantic import (
     AfterValidator,
     BaseModel,
     Field,
+    PrivateAttr,
     TypeAdapter,
     ValidationError,
     field_validator,
@@ -487,8 +488,31 @@ class IronSpec(_Model):
     source: str = Field(min_length=1, description="Where these numbers come from.")
 
 
+class FluxMapFile(_Model):
+    """The flux-linkage tables of a machine (``motor_design.flux_tables``): the maps are then
+    solved on them (``motor_design.flux_map``) instead of on L_d, L_q, psi_m."""
+
+    file: str = Field(min_length=1, max_length=1000, description="SyR-e .mat, .npz (numpy or motulator layout) or .csv; relative to the spec's folder.")
+    format: Literal["auto", "syre", "npz", "csv"] = "auto"
+    axes: Literal["auto", "SR", "PM"] = Field(
+        "auto", description="SyR-e files: SR puts the magnet on -q (turned to PM axes here), PM on +d; auto decides by the flux at zero current."
+    )  # fmt: skip
+    end_winding_inductance: Microhenry = Field(
+        0.0, alias="end_winding_inductance_uH", ge=0, le=100000,
+        description="Added to both axes: a 2D field solution has no end winding.",
+    )  # fmt: skip
+    _tables: object = PrivateAttr(None)  # the tables read when the spec is parsed
+
+    @property
+    def tables(self) -> dict:
+        if self._tables is None:
+            raise ValueError("machine.flux_map: the tables are read by parse_spec with the spec's folder")
+        return self._tables
+
+
 class MachineParams(_Model):
-    """A machine given directly by its dq parameters (for an existing motor)."""
+    """A machine given directly by its dq parameters (for an existing motor), or by its
+    flux-linkage tables (``flux_map``, then without L_d, L_q, psi_m)."""
 
     notes: str = ""
     pole_pairs: int = Field(ge=1, le=64)
@@ -496,11 +520,12 @@ class MachineParams(_Model):
         description="dq frame of L_d, L_q: 'seed_power_invariant' multiplies them by 3/2 (seed-guide erratum 7)."
     )
     R_s: Milliohm = Field(alias="R_s_mOhm", ge=0, le=10000, description="Phase resistance.")
-    L_d: Microhenry = Field(alias="L_d_uH", gt=0, le=100000)
-    L_q: Microhenry = Field(alias="L_q_uH", gt=0, le=100000)
-    psi_m: Milliweber = Field(
-        alias="psi_m_mWb", gt=0, le=5000, description="Peak magnet flux linkage of a phase."
+    L_d: Microhenry | None = Field(None, alias="L_d_uH", gt=0, le=100000)
+    L_q: Microhenry | None = Field(None, alias="L_q_uH", gt=0, le=100000)
+    psi_m: Milliweber | None = Field(
+        None, alias="psi_m_mWb", gt=0, le=5000, description="Peak magnet flux linkage of a phase."
     )
+    flux_map: FluxMapFile | None = None
     current_rms_peak_A: float = Field(
         gt=0, le=5000, description="Peak (transient) rating, rms phase current."
     )
@@ -520,6 +545,15 @@ class MachineParams(_Model):
 
     @model_validator(mode="after")
     def _check(self):
+        given = [k for k, v in (("L_d_uH", self.L_d), ("L_q_uH", self.L_q), ("psi_m_mWb", self.psi_m)) if v is not None]
+        if self.flux_map is not None:
+            if given:
+                raise ValueError(f"{', '.join(given)} with flux_map: give the machine by its tables or by its parameters, not both")
+            if self.frame != "amplitude_invariant":
+                raise ValueError(f"frame = {self.frame!r} with flux_map: the tables must be amplitude-invariant peak values")
+        elif len(given) < 3:
+            missing = [k for k in ("L_d_uH", "L_q_uH", "psi_m_mWb") if k not in given]
+            raise ValueError(f"{', '.join(missing)} missing: a machine needs L_d_uH, L_q_uH and psi_m_mWb, or a flux_map")
         if self.current_rms_continuous_A > self.current_rms_peak_A:
             raise ValueError(
                 f"current_rms_continuous_A = {self.current_rms_continuous_A:g} must not exceed "
@@ -596,9 +630,17 @@ def parse_spec(text: str, where: str = "spec") -> Spec | MachineSpec:
         data["vehicle"] = _vehicle_from_file(data["vehicle"], Path(where).parent)
     model = MachineSpec if "machine" in data else Spec
     try:
-        return model.model_validate(data)
+        spec = model.model_validate(data)
     except ValidationError as e:
         raise SpecError(format_validation_error(e, model)) from None
+    if model is MachineSpec and spec.machine.flux_map is not None:
+        from .flux_tables import read_flux_tables
+
+        fm = spec.machine.flux_map
+        path = Path(fm.file)
+        path = path if path.is_absolute() else Path(where).parent / path
+        fm._tables = read_flux_tables(path, fm.format, fm.axes)
+    return spec
 
 
 _FROM_CHASSIS = ("notes", "mass_kg", "road_load_f0_N", "road_load_f1_N_per_mps", "road_load_f2_N_per_mps2",

@@ -305,3 +305,113 @@ def test_currents_beyond_the_tables_are_refused():
         fm.envelope(f, [0.0], 301.0)
     with pytest.raises(ValueError, match="beyond the table's reach"):
         fm.operating_points(f, 0.0, 1.0, current_limit=400.0)
+
+
+# --------------------------------------------------------------------------- imported tables and the machine spec
+
+
+def _saturated_grid(n_d=16, n_q=31, q_min=-I_MAX):
+    i_d = np.linspace(-I_MAX, 0.0, n_d)
+    i_q = np.linspace(q_min, I_MAX, n_q)
+    D, Q = np.meshgrid(i_d, i_q, indexing="ij")
+    return (D, Q, *coenergy_flux(D, Q))
+
+
+def test_a_syre_file_in_its_own_axes_reads_as_the_machine(tmp_path):
+    """SyR-e's FluxMap_dq (meshgrid matrices, SR axes: the magnet on -q, only i_q >= 0 in PM
+    axes) written by scipy from the co-energy model: read back turned to PM axes (i_d = -Iq,
+    i_q = Id, psi_d = -Fq, psi_q = Fd, worked from SyR-e's convention) and mirrored to i_q < 0
+    by the symmetry, it equals the model's tables."""
+    from scipy.io import savemat
+
+    from motor_design.flux_tables import read_flux_tables
+
+    D, Q, Pd, Pq = _saturated_grid(q_min=0.0)
+    # SR axes: Id_sr = i_q, Iq_sr = -i_d, Fd_sr = psi_q, Fq_sr = -psi_d; MATLAB meshgrid: Id_sr along columns
+    sr = {"Id": Q.T, "Iq": -D.T, "Fd": Pq.T, "Fq": -Pd.T, "T": 1.5 * P * (Pd * Q - Pq * D).T}
+    savemat(tmp_path / "fm.mat", {"motorModel": {"FluxMap_dq": sr}})
+    t = read_flux_tables(tmp_path / "fm.mat")
+    assert "SR axes" in t["source"]
+    D2, Q2 = np.meshgrid(t["i_d"], t["i_q"], indexing="ij")
+    pd, pq = coenergy_flux(D2, Q2)
+    assert t["i_q"][0] == pytest.approx(-I_MAX) and t["i_d"][-1] == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_allclose(t["psi_d"], pd, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(t["psi_q"], pq, rtol=1e-12, atol=1e-15)
+    # the top-level variables of SyR-e's idiq_fdfq_n256.mat, in PM axes
+    savemat(tmp_path / "pm.mat", {"Id": D.T, "Iq": Q.T, "Fd": Pd.T, "Fq": Pq.T})
+    t2 = read_flux_tables(tmp_path / "pm.mat")
+    assert "PM axes" in t2["source"]
+    np.testing.assert_allclose(t2["psi_d"], t["psi_d"], rtol=1e-12)
+
+
+def test_motulator_npz_and_csv_layouts(tmp_path):
+    from motor_design.flux_tables import read_flux_tables
+
+    D, Q, Pd, Pq = _saturated_grid()
+    np.savez(tmp_path / "mm.npz", i_s_dq=D + 1j * Q, psi_s_dq=Pd + 1j * Pq)
+    rows = "\n".join(",".join(repr(float(x)) for x in r) + ",0" for r in zip(D.ravel(), Q.ravel(), Pd.ravel(), Pq.ravel()))
+    (tmp_path / "fm.csv").write_text("# co-energy model\ni_d_A,i_q_A,psi_d_Wb,psi_q_Wb,torque_Nm\n" + rows + "\n")
+    for name in ("mm.npz", "fm.csv"):
+        t = read_flux_tables(tmp_path / name)
+        np.testing.assert_allclose(t["psi_d"], Pd, rtol=1e-15)
+        np.testing.assert_allclose(t["psi_q"], Pq, rtol=1e-15)
+
+
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (b"i_d_A,i_q_A,psi_d_Wb\n0,0,0.05\n", "no column 'psi_q_Wb'"),
+        (b"i_d_A,i_q_A,psi_d_Wb,psi_q_Wb\n0,0,0.05,x\n", "row 2 is not numbers"),
+        (b"i_d_A,i_q_A,psi_d_Wb,psi_q_Wb\n0,0,0.05,0\n-1,0,0.05,0\n-1,1,0.05,0\n", "not the full grid"),
+        (b"i_d_A,i_q_A,psi_d_Wb,psi_q_Wb\n0,0,nan,0\n0,1,0.05,0\n1,0,0.05,0\n1,1,0.05,0\n", "non-finite"),
+        (b"\xff\xfe\x00garbage", "not UTF-8"),
+    ],
+)
+def test_broken_tables_are_one_line_errors(tmp_path, content, message):
+    from motor_design.flux_tables import read_flux_tables
+    from motor_design.spec import SpecError
+
+    (tmp_path / "bad.csv").write_bytes(content)
+    with pytest.raises(SpecError) as exc:
+        read_flux_tables(tmp_path / "bad.csv")
+    assert message in str(exc.value) and "\n" not in str(exc.value)
+    (tmp_path / "bad.mat").write_bytes(b"MATLAB 5.0 MAT-file, not really")
+    with pytest.raises(SpecError, match="not a readable syre flux map"):
+        read_flux_tables(tmp_path / "bad.mat")
+
+
+def test_design_motor_on_a_machine_given_by_its_flux_map(tmp_path, capsys):
+    """A machine spec with machine.flux_map: design-motor builds its maps on the tables, the map
+    file says flux_map and carries them, the report's circle diagram is drawn; a spec that also
+    gives L_d, or tables short of the current limit, is a one-line exit-2 error, nothing written."""
+    import yaml
+
+    from motor_design.cli import main
+
+    D, Q, Pd, Pq = _saturated_grid()
+    np.savez(tmp_path / "tables.npz", i_d=D[:, 0], i_q=Q[0], psi_d=Pd, psi_q=Pq)
+    spec = {
+        "name": "saturated-test", "machine": {
+            "pole_pairs": P, "frame": "amplitude_invariant", "R_s_mOhm": 1e3 * R_S, "current_rms_peak_A": float(I_MAX / np.sqrt(2)),
+            "current_rms_continuous_A": float(I_MAX / np.sqrt(2) / 3), "current_density_peak_A_mm2": 10, "speed_max_rpm": 12000,
+            "flux_map": {"file": "tables.npz", "end_winding_inductance_uH": 5.0}},
+        "supply": {"dc_voltage_V": 200, "modulation": "seed"}, "maps": {"n_speed": 41, "n_torque": 41},
+    }  # fmt: skip
+    path = tmp_path / "machine.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    out = tmp_path / "out"
+    assert main([str(path), "-o", str(out), "-q"]) == 0
+    mm = read_map_file(out / "maps.h5")
+    assert mm.model == "flux_map" and "end winding 5 uH added" in mm.machine["flux_map_source"]
+    np.testing.assert_allclose(mm.flux_map["psi_d"], Pd + 5e-6 * D, rtol=1e-12)
+    assert (out / "fig_3_22_circle_diagram.png").stat().st_size > 10_000
+    capsys.readouterr()
+    for change, message in ((dict(L_d_uH=100.0), "with flux_map"), (dict(current_rms_peak_A=400.0), "does not cover the half disc")):
+        bad = yaml.safe_load(yaml.safe_dump(spec))
+        bad["machine"].update(change)
+        path.write_text(yaml.safe_dump(bad, sort_keys=False))
+        out2 = tmp_path / f"out-{len(message)}"
+        assert main([str(path), "-o", str(out2), "-q"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and message in err[0], err
+        assert not out2.exists()

@@ -167,8 +167,8 @@ def maps_report(m: DQMachine | FluxMapMachine, mp: OperatingMaps) -> MapsReport:
         current_peak=m.i_max, current_continuous=i_cont, characteristic_current=m.psi_m / m.L_d,
         peak_torque=float(np.nanmax(env["torque_max"][kp])), continuous_torque=float(np.nanmax(env["torque_max"][kc])),
         peak_power=float(np.nanmax(env["power_max"][kp])), continuous_power=float(np.nanmax(env["power_max"][kc])),
-        torque_at_max_speed=float(env["torque_max"][kp][-1]),
-        generating_torque_at_max_speed=float(env["torque_min"][kp][-1]),
+        torque_at_max_speed=float(np.nan_to_num(env["torque_max"][kp][-1])),  # 0: no operating point there
+        generating_torque_at_max_speed=float(np.nan_to_num(env["torque_min"][kp][-1])),
         speed_max=float(mp.envelope_speed[-1]), feasible_fraction=float(mp.feasible.mean()),
         envelope_modes=tuple((k, int(np.count_nonzero(env["mode"][kp] == k))) for k in (1, 2, 3)),
         base_speeds=speeds, circle=circle(m, mp, i_cont, w_b),
@@ -338,6 +338,14 @@ def headline_findings(requirements, m: DQMachine, mp: OperatingMaps, th: Thermal
             warnings.append(f"irreversible demagnetization on a {label} at {d.temperature_C:.0f} C: the magnet is driven to "
                             f"{d.margin:.2f} times its knee field (d-axis current {d.i_d:.0f} A)")  # fmt: skip
     data["demagnetization"] = checks
+    kp = mp.envelope_row(mp.current_density_peak)
+    reach = np.flatnonzero(np.isfinite(mp.envelope["torque_max"][kp]) & (mp.envelope["mode"][kp] > 0))
+    w_reach = float(mp.envelope_speed[reach[-1]]) if reach.size else 0.0
+    data["speed_reach"] = {"speed_max": float(mp.envelope_speed[-1]), "last_speed_with_a_current": w_reach}
+    if w_reach < mp.envelope_speed[-1] * (1 - 1e-9):
+        warnings.append(f"the machine has no operating point above {w_reach * rpm:.0f} rpm (of its {mp.envelope_speed[-1] * rpm:.0f} rpm "
+                        "maximum): the peak current no longer holds the voltage limit there, so it can neither drive nor "
+                        "brake in control; its speed must be limited or its field-weakening capability raised")  # fmt: skip
     e_phase = m.pole_pairs * m.speed_max * m.psi_m  # peak phase back-EMF at the maximum speed
     e_line = np.sqrt(3.0) * e_phase
     data["back_emf"] = {"speed_max": m.speed_max, "phase_peak": e_phase, "line_peak": e_line, "V_dc": v_dc}

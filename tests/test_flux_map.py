@@ -415,3 +415,33 @@ def test_design_motor_on_a_machine_given_by_its_flux_map(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and message in err[0], err
         assert not out2.exists()
+
+
+def test_the_shipped_flux_map_example(tmp_path):
+    """examples/seed_48V_flux_map.yaml: the seed design given by its field solution's flux maps.
+    Its standstill peak torque, from the tables' 1.5 p (psi_d i_q - psi_q i_d), agrees with the
+    field solution's own Arkkio torque at the q-axis point of the peak current (the CSV's torque
+    column, an independent computation from the air-gap field) within 1.5 %; and the report warns
+    that the saturated machine does not reach 14000 rpm."""
+    import json
+
+    from motor_design.cli import main
+
+    from .conftest import EXAMPLES
+
+    out = tmp_path / "out"
+    assert main([str(EXAMPLES / "seed_48V_flux_map.yaml"), "-o", str(out), "-q"]) == 0
+    mm = read_map_file(out / "maps.h5")
+    assert mm.model == "flux_map" and "seed_48V_fem.csv" in mm.machine["flux_map_source"]
+    text = (EXAMPLES / "flux_maps" / "seed_48V_fem.csv").read_text().splitlines()
+    data = np.array([[float(x) for x in ln.split(",")] for ln in text if ln and not ln.startswith(("#", "i_d"))])
+    k = np.argmin(np.abs(data[:, 0]) + np.abs(data[:, 1] - data[:, 1].max()))
+    i_max = np.sqrt(2) * 840.5
+    arkkio = data[k, 4] * i_max / data[k, 1]  # the table's q-axis point is at the design's i_max, 0.01 % above
+    peak = float(np.nanmax(mm.envelope["torque_max"]))
+    # the dq torque is 0.7 % above Arkkio at this point (fem.json), and the MTPA angle's gain over
+    # the q axis is a few tenths of a percent: 1.5 % bounds both, the q axis bounds it below
+    assert arkkio * (1 - 0.015) <= peak <= arkkio * (1 + 0.015)
+    design = json.loads((out / "design.json").read_text())
+    assert any("no operating point above" in w for w in design["warnings"])
+    assert design["speed_reach"]["last_speed_with_a_current"] < design["speed_reach"]["speed_max"]

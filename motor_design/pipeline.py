@@ -524,7 +524,7 @@ def fem_stage(spec: Spec, win: WindingStage, progress: Callable[[str], None] = _
     f, m, e = spec.fem, spec.motor, win.parameters
     st = FEMSettings(size=f.mesh_size, gap_layers=f.gap_layers, no_load_positions=f.no_load_positions,
                      cogging_positions=f.cogging_positions, angles=f.current_angles, ripple_positions=f.ripple_positions,
-                     map_points=f.map_points, map_positions=f.map_positions)  # fmt: skip
+                     map_points=f.map_points, map_positions=f.map_positions, magnetisation=f.magnetisation)  # fmt: skip
     try:
         curve = steel_curve(m.steel_material(), win.inputs.stacking_factor)
         res = run_fem(win.geometry, win.layout, e.turns_per_coil, e.parallel_paths, win.inputs.magnet, curve, e.i_max,

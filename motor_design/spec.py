@@ -430,6 +430,9 @@ class FemSpec(_Model):
     map_positions: int = Field(2, ge=1, le=24, description="Rotor positions averaged per map point.")
     magnet_temperature_C: float = Field(20.0, ge=-40, le=250, description="Magnet temperature of the field solution (the analytic psi_m is at 20 degC).")
     seed_reference: bool = Field(False, description="Also solve the seed's Table 3.14 geometry and compare with its Table 3.10.")
+    magnetisation: Literal["radial", "parallel"] = Field(
+        "radial", description="The magnets' magnetisation: radial (the magnetic circuit's assumption) or parallel to each magnet's centre line."
+    )  # fmt: skip
     operating_maps: bool = Field(
         False,
         description="Also build the operating maps from the field solution's flux-linkage maps (maps_fem.h5, the saturated "

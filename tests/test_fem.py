@@ -268,12 +268,14 @@ def test_design_motor_fem_writes_the_comparison(tmp_path, seed_spec_text):
 
     data = yaml.safe_load(seed_spec_text)
     data["fem"] = {"no_load_positions": 12, "cogging_positions": 6, "current_angles": 7, "ripple_positions": 3,
-                   "map_points": 5, "map_positions": 1, "seed_reference": True, "operating_maps": True}  # fmt: skip
+                   "map_points": 5, "map_positions": 1, "seed_reference": True, "operating_maps": True,
+                   "magnetisation": "parallel"}  # fmt: skip
     spec = tmp_path / "spec.yaml"
     spec.write_text(yaml.safe_dump(data, sort_keys=False))
     out = tmp_path / "out"
     assert main([str(spec), "-o", str(out), "-q", "--fem"]) == 0
     fem = json.loads((out / "fem.json").read_text())
+    assert fem["magnetisation"] == "parallel"  # the spec's choice reaches the field solution
     for name, v in fem["compared"].items():
         assert set(v) == {"fem", "analytic", "rel_diff"}, name
         assert np.isfinite(v["fem"]) and np.isfinite(v["analytic"]), name
@@ -297,6 +299,10 @@ def test_design_motor_fem_writes_the_comparison(tmp_path, seed_spec_text):
     fm, lin = read_map_file(out / "maps_fem.h5"), read_map_file(out / "maps.h5")
     assert fm.model == "flux_map" and lin.model == "dq_linear"
     assert fm.flux_map["psi_d"].shape == (5, 5) and "2D field solution" in fm.flux_map["source"]
+    # the tables are the field solution's plus the analytic end winding (which a 2D field has not)
+    L_ew = json.loads((out / "design.json").read_text())["parameters"]["inductance"]["end_winding"]
+    D = np.meshgrid(fem["flux_maps"]["i_d"], fem["flux_maps"]["i_q"], indexing="ij")[0]
+    np.testing.assert_allclose(fm.flux_map["psi_d"], np.array(fem["flux_maps"]["psi_d"]) + L_ew * D, rtol=1e-12)
     ops = fem["operating_maps"]["compared"]
     assert ops["peak_torque"]["analytic"] == pytest.approx(float(np.nanmax(lin.envelope["torque_max"])), rel=1e-12)
     assert ops["peak_torque"]["fem"] == pytest.approx(float(np.nanmax(fm.envelope["torque_max"])), rel=1e-12)
@@ -347,3 +353,36 @@ def test_fem_settings_the_machine_cannot_take_are_one_line_exit_2(tmp_path, caps
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "fem" in err[0] and "map_points = 3 with operating_maps" in err[0], err
     assert not out.exists()
+
+
+def test_parallel_magnetisation_turns_with_the_rotor(seed_fem, seed_design):
+    """fem.magnetisation: parallel gives each magnet one remanence direction, its centre line,
+    turned with the rotor (radial: the radius at each element); both of the same magnitude B_r,
+    so the no-load flux linkage differs (a few tenths of a percent to a few percent for this
+    81-degree arc) and the spec's choice reaches the field solution."""
+    import dataclasses
+
+    from motor_design.fem.magnetostatics import _remanence, rotor_points
+    from motor_design.fem.study import _Machine
+
+    m, e = seed_fem
+    par = dataclasses.replace(m.problem, magnetisation="parallel")
+    mesh, g = m.mesh, seed_design.geometry
+    for position in (0, 7):
+        p = rotor_points(mesh, position)  # the rotor turned, as the solve does
+        Br_r, Br_p = _remanence(mesh, m.problem, p, position), _remanence(mesh, par, p, position)
+        for i, (kind, j) in enumerate(mesh.regions):
+            if kind != "magnet":
+                continue
+            el = mesh.region == i
+            np.testing.assert_allclose(np.hypot(*Br_p[:, el]), m.problem.b_rem, rtol=1e-12)
+            np.testing.assert_allclose(np.hypot(*Br_r[:, el]), m.problem.b_rem, rtol=1e-12)
+            ang = np.arctan2(Br_p[1, el], Br_p[0, el])
+            centre = j * g.theta_p + position * mesh.band_step
+            s = 1.0 if j % 2 == 0 else -1.0
+            np.testing.assert_allclose(np.cos(ang - centre), s, atol=1e-12)  # one direction: the centre line
+            spread = np.ptp(np.unwrap(np.arctan2(Br_r[1, el], Br_r[0, el])))
+            assert spread > 0.1  # radial: the direction sweeps the (sector's part of the) arc, 0.7 rad here
+    m_par = _Machine(mesh, par, m.layout, m.turns, m.paths, m.theta_a)
+    psi_r, psi_p = m.point(0, 0.0, 0.0)[1][0], m_par.point(0, 0.0, 0.0)[1][0]
+    assert psi_p != pytest.approx(psi_r, rel=1e-3) and psi_p == pytest.approx(psi_r, rel=0.1)

@@ -445,3 +445,23 @@ def test_the_shipped_flux_map_example(tmp_path):
     design = json.loads((out / "design.json").read_text())
     assert any("no operating point above" in w for w in design["warnings"])
     assert design["speed_reach"]["last_speed_with_a_current"] < design["speed_reach"]["speed_max"]
+
+
+@pytest.mark.parametrize("name", ["iron-spm-finite-speed", "spm-R-inner"])
+def test_the_last_speeds_a_current_reaches(name):
+    """Just below the highest speed each current reaches, the feasible arc of the current circle
+    is thinner than the rays' spacing (a thin lens around the circle's point deepest inside the
+    voltage limit): the envelope there still matches the independent reference (regression: it
+    reported no current at 2925 rad/s where the linear machine gives -5.45 N m)."""
+    m = LINEAR[name]
+    f = fm.flux_map_from_dq(m, positive_d=1.0)
+    for frac in (1 / 3, 1.0):
+        I = frac * m.i_max
+        lo, hi = fw.base_speed(m, I), 100 * fw.base_speed(m, I)
+        if fw.envelope(m, hi, I).mode > 0:
+            continue  # this current reaches every speed
+        for _ in range(60):  # the highest speed with a current, by bisection on the linear solver
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if fw.envelope(m, mid, I).mode > 0 else (lo, mid)
+        speed = lo * (1 - np.array([1e-6, 1e-4, 1e-3, 1e-2]))
+        check_against_reference(m, f, speed, rows=np.array([frac]))

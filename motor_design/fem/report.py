@@ -28,6 +28,7 @@ def fem_data(stage) -> dict:
     out = {
         "units": "SI (Wb, H, N m, A peak, rad)",
         "frame": "amplitude-invariant dq, d axis on the magnets' north pole",
+        "magnetisation": r.problem.magnetisation if r.problem is not None else "radial",
         "mesh": {"elements": int(mesh.triangles.shape[1]), "nodes": int(mesh.points.shape[1]),
                  "sector_deg": float(np.degrees(mesh.angle)), "boundary": "periodic" if mesh.sign > 0 else "anti-periodic",
                  "interface_segments": int(mesh.n_band), "position_step_deg": float(np.degrees(mesh.band_step))},

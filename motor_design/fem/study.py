@@ -46,7 +46,8 @@ class FEMSettings:
     period; ``cogging_positions``: over a cogging period; ``angles``: current angles of the
     torque curves; ``ripple_positions``: over a sixth of an electrical period; ``map_points``:
     the flux maps' currents per axis; ``map_positions``: positions averaged per map point;
-    ``workers``: processes for the maps (None: the machine's cores, at most 4)."""
+    ``workers``: processes for the maps (None: the machine's cores, at most 4);
+    ``magnetisation``: the magnets' 'radial' or 'parallel' (to each magnet's centre line)."""
 
     size: float | None = None
     gap_layers: int = 2  # the mesh-convergence study: within 0.1 % of 8 layers
@@ -57,10 +58,13 @@ class FEMSettings:
     map_points: int = 11
     map_positions: int = 2
     workers: int | None = None
+    magnetisation: str = "radial"
 
     def __post_init__(self):
         if self.map_points % 2 == 0:
             raise ValueError(f"fem.map_points = {self.map_points}: must be odd (i_q = 0 on the grid)")
+        if self.magnetisation not in ("radial", "parallel"):
+            raise ValueError(f"fem.magnetisation = {self.magnetisation!r}; allowed: radial, parallel")
 
 
 @dataclass(eq=False)
@@ -82,9 +86,9 @@ class FEMResult:
     paths: int = 1
 
 
-def _problem(magnet, temperature_C: float, curve: BHCurve) -> Problem:
+def _problem(magnet, temperature_C: float, curve: BHCurve, magnetisation: str = "radial") -> Problem:
     b_rem = remanence_at(magnet.remanence, magnet.temp_coeff_Br, temperature_C)
-    return Problem(curve=curve, b_rem=b_rem, mu_rec=magnet.recoil_permeability)
+    return Problem(curve=curve, b_rem=b_rem, mu_rec=magnet.recoil_permeability, magnetisation=magnetisation)
 
 
 class _Machine:
@@ -172,7 +176,7 @@ def run_fem(geom, layout, turns_per_coil: int, parallel_paths: int, magnet, curv
     mesh = sector_mesh(geom, size=settings.size, gap_layers=settings.gap_layers,
                        n_band=_band_segments(geom, layout, settings))  # fmt: skip
     timings["mesh_s"] = time.perf_counter() - t0
-    problem = _problem(magnet, magnet_temperature_C, curve)
+    problem = _problem(magnet, magnet_temperature_C, curve, settings.magnetisation)
     m = _Machine(mesh, problem, layout, turns_per_coil, parallel_paths)
     # no load over one electrical period
     say("no load")
@@ -317,7 +321,7 @@ def seed_table_3_14(inputs, layout, conductor, args: dict, curve: BHCurve, setti
     e = electrical_parameters(geom, layout, 2, conductor=conductor, recoil_permeability=inputs2.magnet.recoil_permeability, **args)
     say("seed Table 3.14 machine")
     mesh = sector_mesh(geom, size=settings.size, gap_layers=settings.gap_layers, n_band=_band_segments(geom, layout, settings))
-    m = _Machine(mesh, _problem(inputs2.magnet, 20.0, curve), layout, 2, 1)
+    m = _Machine(mesh, _problem(inputs2.magnet, 20.0, curve, settings.magnetisation), layout, 2, 1)
     pos = _whole_steps(mesh, 2 * np.pi / layout.pole_pairs, settings.no_load_positions)
     _, _, psi_m = _no_load(m, pos)
     # L_d: the d-axis flux linkage at -i_max / 2 and + i_max / 2 (the incremental L_d about no

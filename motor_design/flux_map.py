@@ -2,7 +2,7 @@
 
 A saturated machine has no inductances: its dq model is two tables, psi_d(i_d, i_q) and
 psi_q(i_d, i_q), from a field solution (``motor_design.fem``) or imported (SyR-e's and
-motulator's flux maps, :mod:`maps.flux_maps`). With them, in the amplitude-invariant frame,
+motulator's flux maps, :mod:`motor_design.flux_tables`). With them, in the amplitude-invariant frame,
 
     v_d = R i_d - w psi_q,   v_q = R i_q + w psi_d        (field_weakening.voltage_from_flux)
     T_em = 3/2 p (psi_d i_q - psi_q i_d)                   (field_weakening.torque_from_flux)
@@ -30,17 +30,27 @@ binds; the optimum is then polished, on the exact model, by the condition that d
     3  MTPV            the voltage limit |v| = V and the torque gradient parallel to the
                        voltage gradient (2D Newton)
 
+Where the polar samples alone would miss an optimum, further candidates: the circle's point
+deepest inside the voltage limit and the arc ends either side of it (a feasible arc thinner
+than the rays' spacing, at the last speeds a current reaches), and the edge rays of a table
+that stops at i_d = 0 (an optimum the table allows, with no stationarity there).
+
 For a torque request at a speed the minimum current r* is where the sampled envelope of the
 disc of radius r reaches the request (it grows with r); the point there is polished by a 2D
-Newton on (T - T_req, dT/dtheta) (mode 1) and on (T - T_req, |v|^2 - V^2) (mode 2), and the
-one of least current that meets both limits is kept. The derivatives of the torque and of
-|v|^2 come from CasADi's differentiation of the three functions above, applied to the local
-second-order expansion of the splines at the point (exact up to second order).
+Newton on (T - T_req, dT/dtheta) (mode 1) and on (T - T_req, |v|^2 - V^2) (mode 2). On the
+voltage limit the torque curve meets it twice around the MTPV point, where that Newton's
+Jacobian is singular: there the crossing is also bracketed along the limit (parametrised by the
+ray angle, each radius an exact root) and the Newton started either side of the MTPV point.
+The derivatives of the torque and of |v|^2 come from CasADi's differentiation of the three
+functions above, applied to the local second-order expansion of the splines at the point
+(exact up to second order).
 
-A polished point replaces a sample only when it satisfies its conditions, meets both limits and
-is not worse than the best sample of its family; so an envelope value is always the torque of
-a point that meets both limits. A torque request that the samples show within the limits but
-that no polished point meets raises ``RuntimeError`` rather than being reported infeasible.
+Every candidate, the exact samples among them, is verified on the model (the requested torque,
+both limits, inside the tables, a circle tangency a maximum along its circle) and the best one
+kept: an envelope value is always the torque of a point that meets both limits and is at least
+the best sample's, an operating point has no more current than any verified candidate. A torque
+request that the samples show within the limits but that no polished point meets raises
+``RuntimeError`` rather than being reported infeasible.
 """
 
 from __future__ import annotations
@@ -332,22 +342,29 @@ def _circle_polish(m, r, w, co, lo, hi, which):
         i_d, i_q = r[k] * c, r[k] * s
         o = _eval(m, i_d, i_q, w[k], _take(co, k), order=1 if which == "g" else 2)
         if which == "g":
-            return o[6], -i_q * o[7] + i_d * o[8]
-        if which == "dg":
-            g_d, g_q, g_dd, g_dq, g_qq = o[7:12]
-            return -i_q * g_d + i_d * g_q, i_q**2 * g_dd - 2 * i_d * i_q * g_dq + i_d**2 * g_qq - i_d * g_d - i_q * g_q
-        T_d, T_q, T_dd, T_dq, T_qq = o[1:6]
-        f = -i_q * T_d + i_d * T_q
-        f1 = i_q**2 * T_dd - 2 * i_d * i_q * T_dq + i_d**2 * T_qq - i_d * T_d - i_q * T_q
-        return f, f1
+            return o[6], _along_circle(i_d, i_q, *o[7:9])[0]
+        return _along_circle(i_d, i_q, *(o[7:12] if which == "dg" else o[1:6]))
 
-    rows = np.arange(r.size)
+    return _bracketed(fun, lo, hi)
+
+
+def _along_circle(i_d, i_q, f_d, f_q, f_dd=0.0, f_dq=0.0, f_qq=0.0):
+    """The first and second derivative in the angle along the circle through (i_d, i_q) of a
+    function with the gradient (f_d, f_q) and Hessian (f_dd, f_dq, f_qq) there."""
+    return -i_q * f_d + i_d * f_q, i_q**2 * f_dd - 2 * i_d * i_q * f_dq + i_d**2 * f_qq - i_d * f_d - i_q * f_q
+
+
+def _bracketed(fun, lo, hi, xtol=None):
+    """The root of ``fun(x, rows) -> (value, slope)`` in each bracket [lo, hi] that holds a sign
+    change (``field_weakening._polish``), NaN in the others."""
+    rows = np.arange(lo.size)
     f_lo, f_hi = fun(lo, rows)[0], fun(hi, rows)[0]
     ok = np.isfinite(lo) & np.isfinite(hi) & (f_lo * f_hi <= 0)
-    out = np.full(r.size, np.nan)
+    out = np.full(lo.size, np.nan)
     if ok.any():
         k = np.flatnonzero(ok)
-        out[k] = _polish(lambda t, kk: fun(t, k[kk]), np.arange(k.size), lo[k], hi[k], f_lo[k])
+        kw = {} if xtol is None else {"xtol": xtol}
+        out[k] = _polish(lambda x, kk: fun(x, k[kk]), np.arange(k.size), lo[k], hi[k], f_lo[k], **kw)
     return out
 
 
@@ -362,17 +379,10 @@ def _ray_polish(m, th, w, co, lo, hi, target=None, s=None):
             return o[6], u_d[k] * o[7] + u_q[k] * o[8]
         return s[k] * (o[0] - target[k]), s[k] * (u_d[k] * o[1] + u_q[k] * o[2])
 
-    rows = np.arange(th.size)
-    f_lo, f_hi = fun(lo, rows)[0], fun(hi, rows)[0]
-    ok = np.isfinite(lo) & np.isfinite(hi) & (f_lo * f_hi <= 0)
-    out = np.full(th.size, np.nan)
-    if ok.any():
-        k = np.flatnonzero(ok)
-        out[k] = _polish(lambda x, kk: fun(x, k[kk]), np.arange(k.size), lo[k], hi[k], f_lo[k], xtol=1e-13 * m.reach)
-    return out
+    return _bracketed(fun, np.broadcast_to(lo, th.shape).astype(float), np.broadcast_to(hi, th.shape).astype(float), 1e-13 * m.reach)
 
 
-def _newton(m, i_d, i_q, w, co, kind, target=None, radius=None):
+def _newton(m, i_d, i_q, w, co, kind, target=None):
     """2D Newton from (i_d, i_q): ``kind`` 'mtpv' (g = 0, grad T parallel to grad g), 'torque_circle'
     (T = target, dT/dtheta = 0) or 'torque_voltage' (T = target, g = 0). Returns the point and
     whether it converged (NaN where it did not)."""
@@ -682,7 +692,6 @@ def operating_points(m: FluxMapMachine, speed, torque, current_limit=None) -> Op
 
 def _operating(m: FluxMapMachine, wm, T, L):
     n, w, co = wm.size, m.pole_pairs * wm, _co(m, wm)
-    rows = np.arange(n)
     _, r, _ = m._polar
     t0 = np.zeros(n) if co is None else -drag_from_flux(m, co, m.psi_m, 0.0)  # shaft torque at zero current
     s = np.where(T >= t0, 1.0, -1.0)
@@ -877,8 +886,7 @@ def _verify_operating(m: FluxMapMachine, cand, n, w, co, T, L, s):
     ok = ((o[6] <= V_TOL * m.V_max**2) & (np.abs(o[0] - T[rows_c]) <= 1e-9 * sc)
           & (d**2 + q**2 <= L[rows_c] ** 2 * (1 + I_TOL)) & _inside(m, d, q))  # fmt: skip
     circle = mode == 1
-    f_th = -q * o[1] + d * o[2]
-    f_th2 = q**2 * o[3] - 2 * d * q * o[4] + d**2 * o[5] - d * o[1] - q * o[2]
+    f_th, f_th2 = _along_circle(d, q, *o[1:6])
     r2 = d**2 + q**2
     tangent_ok = (np.abs(f_th) <= 1e-8 * sc) & (s[rows_c] * f_th2 <= 1e-9 * sc)
     ok &= ~circle | tangent_ok | (r2 == 0)

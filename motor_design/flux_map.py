@@ -706,7 +706,10 @@ def _operating(m: FluxMapMachine, wm, T, L):
             continue
         E, ed, eq, _ = discs[side]
         Er = E[invw[sel]]  # (n_sel, n_r)
-        reach = Er >= side * T[sel][:, None]
+        lowest = -discs[-side][0][invw[sel]]  # the least s T within each disc
+        # within a disc the torques form an interval (its feasible set is connected): the request
+        # must lie between its two ends (with a large resistive drop both can be of one sign)
+        reach = (Er >= side * T[sel][:, None]) & (lowest <= side * T[sel][:, None])
         k = np.argmax(reach, axis=1)
         hit = reach[np.arange(sel.size), k]
         k = np.where(hit, k, r.size - 1)
@@ -736,7 +739,9 @@ def _operating(m: FluxMapMachine, wm, T, L):
         # feasible beyond doubt by the samples: a polished point must then be found
         kin = np.searchsorted(r, 0.98 * L[sel], side="right") - 1
         margin = side * T[sel] + 1e-3 * np.abs(T[sel]) + 1e-3 * _scale(m, L[sel])
-        sure[sel] = (kin >= 0) & (Er[np.arange(sel.size), np.maximum(kin, 0)] >= margin)
+        j_in = np.maximum(kin, 0)
+        inside_both = (Er[np.arange(sel.size), j_in] >= margin) & (lowest[np.arange(sel.size), j_in] <= 2 * side * T[sel] - margin)
+        sure[sel] = (kin >= 0) & inside_both
         zero = hit & (k == 0)  # the request is met at zero current
         cand.add(sel[zero], np.zeros(int(zero.sum())), np.zeros(int(zero.sum())), 1)
     th = m._angles

@@ -152,6 +152,19 @@ def _feasible(grid, w, I):
     return (vd**2 + vq**2 <= V_MAX**2) & (grid["i"] <= I)
 
 
+def _grid_bound(grid, w, I, T_req):
+    """An upper bound of the least current that gives T_req at speed w within I: the smallest
+    disc holding a grid point within the limits at or beyond the request and one at or short of
+    it (the feasible set within a disc is connected, so its torques form an interval). inf where
+    the grid holds no such pair."""
+    s = 1.0 if T_req >= 0 else -1.0
+    ok = _feasible(grid, P * w, I)
+    high, low = ok & (s * grid["T"] >= s * T_req), ok & (s * grid["T"] <= s * T_req)
+    if not (high.any() and low.any()):
+        return np.inf
+    return max(np.min(grid["i"][high]), np.min(grid["i"][low]))
+
+
 def test_the_tables_are_reciprocal(saturated):
     f, _ = saturated
     d, q = np.meshgrid(np.linspace(-280, -10, 7), np.linspace(-280, 280, 9), indexing="ij")
@@ -197,12 +210,13 @@ def test_saturated_envelope_against_a_brute_force_search(saturated, sign):
 
 
 def test_saturated_minimum_current_against_a_brute_force_search(saturated):
-    """Minimum-current points of a speed-torque grid. The disc envelope E(r) (the best torque
-    within |i| <= r and the voltage limit) grows with r and the minimum current of a request is
-    the least r with E(r) >= T_req; a grid point within the limits that reaches the request
-    therefore bounds it from above. So: each feasible point meets its torque and both limits
-    (verified here) with no more current than any such grid point (1e-9 of i_max: rounding), and
-    a request the solver calls infeasible is reached by no grid point within the limits."""
+    """Minimum-current points of a speed-torque grid. Within a disc |i| <= r the feasible
+    currents are connected, so their torques form an interval, and the minimum current of a
+    request is the least r whose interval holds it: two grid points within the limits, one at or
+    beyond the request and one at or short of it, bound it from above (``_grid_bound``). So:
+    each feasible point meets its torque and both limits (verified here) with no more current
+    than that bound (1e-9: rounding), and a request the solver calls infeasible has no such
+    pair of grid points."""
     f, grid = saturated
     speed = np.array([0.0, 200.0, 600.0, 1000.0, 1500.0, 2200.0])
     top = float(np.max(fm.envelope(f, speed).torque))
@@ -215,14 +229,11 @@ def test_saturated_minimum_current_against_a_brute_force_search(saturated):
     vd, vq = fw.voltage_from_flux(R_S, P * W, pd, pq, op.i_d, op.i_q)
     assert np.all((vd**2 + vq**2)[op.feasible] <= V_MAX**2 * (1 + 1e-9))
     for (k, j), w in np.ndenumerate(W):
-        s = 1.0 if T[k, j] >= 0 else -1.0
-        reach = _feasible(grid, P * w, I_MAX) & (s * grid["T"] >= s * T[k, j])
+        bound = _grid_bound(grid, w, I_MAX, T[k, j])
         if op.feasible[k, j]:
-            assert op.current[k, j] <= I_MAX * (1 + 1e-9)
-            if reach.any():
-                assert op.current[k, j] <= np.min(grid["i"][reach]) + 1e-9 * I_MAX, (w, T[k, j])
+            assert op.current[k, j] <= min(bound, I_MAX) * (1 + 1e-9), (w, T[k, j], op.current[k, j], bound)
         else:
-            assert not reach.any(), (w, T[k, j])
+            assert bound == np.inf, (w, T[k, j])
 
 
 def test_an_optimum_on_the_tables_edge(saturated):
@@ -465,3 +476,68 @@ def test_the_last_speeds_a_current_reaches(name):
             lo, hi = (mid, hi) if fw.envelope(m, mid, I).mode > 0 else (lo, mid)
         speed = lo * (1 - np.array([1e-6, 1e-4, 1e-3, 1e-2]))
         check_against_reference(m, f, speed, rows=np.array([frac]))
+
+
+def _random_saturated(k_sat, c_cross, saliency, r_ratio, n_grid=201):
+    """A co-energy machine like the fixture's with the given saturation, cross-coupling,
+    saliency and resistive drop, and a brute-force grid of its half disc."""
+    L_d = L_D
+    L_q = saliency * L_d
+    P0 = 0.5 * (L_d + L_q) * I_MAX**2
+    c = c_cross * PSI_A / I_MAX**2
+
+    def flux(i_d, i_q):
+        P_ = L_d * i_d**2 + L_q * i_q**2
+        return (PSI_A + L_d * i_d * (1 - k_sat * P_ / P0) - 0.5 * c * i_q**2, L_q * i_q * (1 - k_sat * P_ / P0) - c * i_d * i_q)
+
+    i_d, i_q = np.linspace(-I_MAX, 0.0, 21), np.linspace(-I_MAX, I_MAX, 41)
+    D, Q = np.meshgrid(i_d, i_q, indexing="ij")
+    R = r_ratio * V_MAX / I_MAX
+    f = fm.FluxMapMachine(P, R, V_MAX, I_MAX, 10e6, 1000.0, i_d, i_q, *flux(D, Q))
+    gd, gq = np.meshgrid(np.linspace(-I_MAX, 0.0, n_grid), np.linspace(-I_MAX, I_MAX, 2 * n_grid - 1), indexing="ij")
+    keep = np.hypot(gd, gq) <= I_MAX
+    gd, gq = gd[keep], gq[keep]
+    pd, pq = f.flux(gd, gq)
+    v0 = fw.voltage_from_flux(R, 0.0, pd, pq, gd, gq)
+    v1 = fw.voltage_from_flux(R, 1.0, pd, pq, gd, gq)
+    return f, {"i": np.hypot(gd, gq), "T": fw.torque_from_flux(P, pd, pq, gd, gq), "v0": v0,
+               "v1": (v1[0] - v0[0], v1[1] - v0[1])}  # fmt: skip
+
+
+@settings(max_examples=8, deadline=None, phases=(Phase.explicit, Phase.reuse, Phase.generate))
+@given(k_sat=st.floats(0.0, 0.5), c_cross=st.floats(0.0, 0.4), saliency=st.floats(1.0, 3.0),
+       r_ratio=st.one_of(st.just(0.0), st.floats(0.0, 0.3)), phase=st.floats(0.0, 1.0))  # fmt: skip
+def test_random_saturated_machines_against_brute_force(k_sat, c_cross, saliency, r_ratio, phase):
+    """Random saturation (inductances down by 0-50 % at i_max), cross-coupling, saliency and
+    resistive drop: the envelope at least the grid's best, the minimum current at most any grid
+    point's that reaches the request, infeasible only where no grid point reaches it (the
+    one-sided bounds of the fixed saturated machine's tests, no tolerance but rounding)."""
+    f, grid = _random_saturated(k_sat, c_cross, saliency, r_ratio)
+    w_b = fm.base_speed(f)
+    speed = np.r_[0.0, (np.arange(1, 7) - phase) / 6 * 6 * max(w_b, 10.0)]
+    for sign in (1, -1):
+        e = fm.envelope(f, speed, sign=sign)
+        for k, w in enumerate(speed):
+            ok = _feasible(grid, P * w, I_MAX)
+            if ok.any():
+                assert e.mode[k] > 0 and sign * e.torque[k] >= np.max(sign * grid["T"][ok]) - 1e-9 * abs(e.torque).max()
+    top = float(np.max(np.abs(fm.envelope(f, speed).torque)))
+    W, T = np.meshgrid(speed, np.linspace(-1.0, 1.0, 9) * top, indexing="ij")
+    op = fm.operating_points(f, W, T)
+    for (k, j), w in np.ndenumerate(W):
+        bound = _grid_bound(grid, w, I_MAX, T[k, j])
+        if op.feasible[k, j]:
+            assert op.current[k, j] <= min(bound, I_MAX) * (1 + 1e-9), (w, T[k, j], op.current[k, j], bound)
+        else:
+            assert bound == np.inf, (w, T[k, j])
+
+
+def test_regression_both_limits_of_one_sign():
+    """With a large resistive drop (R_s i_max = 0.46 V_max) the motoring limit turns negative
+    at high speed: at 426 rad/s this machine's torques span -145.2 to -60.1 N m, so -57 N m is
+    out of reach though the generating side reaches 57 N m of braking. Found by the property
+    test (it raised: the samples' check looked at one end of the interval only)."""
+    m = machine(saliency=1.3, psi_ratio=2.7751410937843253, r_ratio=0.46075288462240704, pole_pairs=8)
+    f = fm.flux_map_from_dq(m, positive_d=1.0)
+    speed = _speeds(m, 0.7105312321611831, n=9)
+    check_points_against_linear(m, f, speed, n_torque=21)

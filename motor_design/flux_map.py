@@ -19,7 +19,8 @@ table reaches at every current).
 
 How it is solved. The voltage limit of a saturated machine is no ellipse, so the linear solver's
 parametrisation does not carry over. Instead every quantity is sampled once on a polar grid of
-the current plane (rays from the origin, 1 degree apart, 121 radii): the samples are exact
+the current plane (91 rays a side from the origin, 1 degree apart for tables that end at
+i_d = 0, 2 degrees for tables of the whole disc; 121 radii): the samples are exact
 points of the model, speed-independent except the voltage and the drag, which are arithmetic
 on them per speed. The samples locate each optimum to within a grid cell and say which limit
 binds; the optimum is then polished, on the exact model, by the condition that defines it:
@@ -40,7 +41,8 @@ disc of radius r reaches the request (it grows with r); the point there is polis
 Newton on (T - T_req, dT/dtheta) (mode 1) and on (T - T_req, |v|^2 - V^2) (mode 2). On the
 voltage limit the torque curve meets it twice around the MTPV point, where that Newton's
 Jacobian is singular: there the crossing is also bracketed along the limit (parametrised by the
-ray angle, each radius an exact root) and the Newton started either side of the MTPV point.
+ray angle, each radius an exact root) and bisected either side of the MTPV point along the
+limit (``_mtpv_side_roots``).
 The derivatives of the torque and of |v|^2 come from CasADi's differentiation of the three
 functions above, applied to the local second-order expansion of the splines at the point
 (exact up to second order).
@@ -71,7 +73,7 @@ from .symbolic import numpy_function
 
 __all__ = ["FluxMapMachine", "flux_map_from_dq", "envelope", "operating_points", "voltage_curve", "mtpa_locus"]
 
-N_SIDE = 91  # rays per side (i_q >= 0, i_q <= 0) over 90 degrees: 1 degree apart
+N_SIDE = 91  # rays per side (i_q >= 0, i_q <= 0): 1 degree apart over 90 degrees, 2 over 180
 N_RADIUS = 121  # radii of the polar samples, 0 to the table's reach
 V_TOL = 1e-10  # relative |v|^2 accepted on the voltage limit (as field_weakening)
 I_TOL = 1e-9  # relative current accepted on the current limit
@@ -414,7 +416,9 @@ def _newton(m, i_d, i_q, w, co, kind, target=None):
         bad = ~(np.isfinite(sd) & np.isfinite(sq))
         i_d[active] = np.where(bad, np.nan, d - sd)
         i_q[active] = np.where(bad, np.nan, q - sq)
-        small = np.abs(sd) + np.abs(sq) <= 1e-12 * (np.abs(d) + np.abs(q) + 1e-9 * m.i_max)
+        # relative to the point, with a floor of 1e-13 of i_max: near zero current the shaft torque
+        # is the iron drag, whose rounding makes steps of ~1e-16 A however small the current
+        small = np.abs(sd) + np.abs(sq) <= 1e-12 * (np.abs(d) + np.abs(q)) + 1e-13 * m.i_max
         done[active[small & ~bad]] = True
         active = active[~(small | bad)]
     i_d[~done], i_q[~done] = np.nan, np.nan
@@ -464,12 +468,14 @@ def _remember(m: FluxMapMachine, key, value, size: int = 8):
 def _best(rows, n, score, mode, scale):
     """Per row the candidate of the largest score (ties within 1e-12 of the scale to the lower
     mode): index into the flat candidates, -1 where a row has none."""
+    first = np.full(n, -1)
+    if rows.size == 0:
+        return first
     ok = np.isfinite(score)
     best = np.full(n, -np.inf)
     np.maximum.at(best, rows[ok], score[ok])
     near = ok & (score >= best[rows] - 1e-12 * scale[rows])
     order = np.lexsort((mode, ~near, rows))  # per row: the near-best first, lowest mode first
-    first = np.full(n, -1)
     r_sorted = rows[order]
     start = np.r_[True, r_sorted[1:] != r_sorted[:-1]]
     sel = order[start]
@@ -771,8 +777,8 @@ def _operating(m: FluxMapMachine, wm, T, L):
                 split_q[kk] = np.where(e[2] == 3, e[1], np.nan)[inv_r[kk]]
         rr, d, q = _curve_root(m, wm[redo], w[redo], _take(co, redo), T[redo], s[redo], L[redo])
         cand.add(redo[rr], d, q, 2)
-        for d, q in _mtpv_side_starts(m, split_d, split_q, w[redo], _take(co, redo), T[redo], s[redo]):
-            d, q = _newton(m, d, q, w[redo], _take(co, redo), "torque_voltage", target=T[redo])
+        cand.add(redo, split_d, split_q, 2)  # the MTPV point itself: a request at the envelope's torque
+        for d, q in _mtpv_side_roots(m, split_d, split_q, w[redo], _take(co, redo), T[redo], s[redo]):
             cand.add(redo, d, q, 2)
     k, d, q, mode = _verify_operating(m, cand, n, w, co, T, L, s)
     found = k >= 0
@@ -857,27 +863,50 @@ def _project(m, d, q, w, co, steps=3):
     return d, q
 
 
-def _mtpv_side_starts(m, e_d, e_q, w, co, T, s):
-    """Starts for the 2D Newton on (T - T_req, g) on either side of the MTPV point (e_d, e_q):
-    along the limit's tangent by the distance at which the torque's quadratic fall-off there,
-    measured by two points a small step away, reaches the request. Near the MTPV point the
-    limit's ray parametrisation degenerates (rays there are nearly tangent to it) and the 2D
-    Newton started at it is singular; started at these points it is neither."""
+def _mtpv_side_roots(m, e_d, e_q, w, co, T, s):
+    """The points of the voltage limit with shaft torque T on either side of the MTPV point
+    (e_d, e_q), where s T falls from its maximum: the limit followed by projection (along the
+    gradient of |v|^2) of points a distance t along its tangent, the crossing bracketed between
+    t = 0 (the MTPV point, s T >= s T_req) and the first of 2, 4, 8 ... times the distance at
+    which the torque's quadratic fall-off there reaches the request, then bisected to rounding.
+    Near the MTPV point the ray parametrisation degenerates (rays there are nearly tangent to the
+    limit) and a 2D Newton on (T - T_req, g) is singular; this needs neither."""
     o = _eval(m, e_d, e_q, w, co, order=1)
     norm = np.hypot(o[7], o[8])
     with np.errstate(all="ignore"):
         t_d, t_q = -o[8] / norm, o[7] / norm
-    h = 1e-3 * np.hypot(e_d, e_q)
+    size = np.hypot(e_d, e_q)
+    h = 1e-3 * size
     T0 = o[0]
-    Tpm = []
-    for sg in (1.0, -1.0):
-        d, q = _project(m, e_d + sg * h * t_d, e_q + sg * h * t_q, w, co)
-        Tpm.append(_eval(m, d, q, w, co, order=1)[0])
+
+    def on_limit(t, sg):
+        return _project(m, e_d + sg * t * t_d, e_q + sg * t * t_q, w, co)
+
+    def f(t, sg):
+        d, q = on_limit(t, sg)
+        return s * (_eval(m, d, q, w, co, order=1)[0] - T)
+
+    Tpm = [_eval(m, *on_limit(h, sg), w, co, order=1)[0] for sg in (1.0, -1.0)]
     with np.errstate(all="ignore"):
         kappa = np.abs(Tpm[0] + Tpm[1] - 2 * T0) / h**2
         delta = np.sqrt(np.maximum(2 * s * (T0 - T), 0.0) / kappa)
-    delta = np.where(np.isfinite(delta), delta, np.nan)
-    return [_project(m, e_d + sg * delta * t_d, e_q + sg * delta * t_q, w, co) for sg in (1.0, -1.0)]
+    delta = np.where(np.isfinite(delta) & (delta > 0), delta, 1e-9 * size)
+    out = []
+    for sg in (1.0, -1.0):
+        lo, hi = np.zeros_like(delta), 2 * delta
+        for _ in range(12):  # widen until the request is passed (at most 2^12 x the estimate)
+            up = f(hi, sg) > 0
+            if not up.any():
+                break
+            lo, hi = np.where(up, hi, lo), np.where(up, 2 * hi, hi)
+        found = (f(lo, sg) >= 0) & (f(hi, sg) <= 0)
+        for _ in range(64):  # bisection to rounding
+            mid = 0.5 * (lo + hi)
+            up = f(mid, sg) > 0
+            lo, hi = np.where(up, mid, lo), np.where(up, hi, mid)
+        d, q = on_limit(hi, sg)
+        out.append((np.where(found, d, np.nan), np.where(found, q, np.nan)))
+    return out
 
 
 def _verify_operating(m: FluxMapMachine, cand, n, w, co, T, L, s):

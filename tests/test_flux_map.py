@@ -541,3 +541,30 @@ def test_regression_both_limits_of_one_sign():
     f = fm.flux_map_from_dq(m, positive_d=1.0)
     speed = _speeds(m, 0.7105312321611831, n=9)
     check_points_against_linear(m, f, speed, n_torque=21)
+
+
+def test_regressions_of_the_review():
+    """Found by an independent review: (1) a call whose every request is infeasible raised
+    IndexError instead of returning mode 0; (2) with iron, requests within 1e-6 of the zero-current
+    shaft torque -T_fe(0) (currents below a milliampere) raised or took 87 A: the Newton's step
+    test had no floor, and the drag's rounding is ~1e-16 A; (3) a request at the MTPV envelope's
+    own torque was infeasible (the MTPV point was no candidate)."""
+    m = machine(0.6, 1.5, 0.2, 3)
+    f = fm.flux_map_from_dq(m, positive_d=1.0)
+    for args in ((4 * fw.base_speed(m), 9.0), (0.0, 1.0, 1e-3)):
+        a, b = fw.operating_points(m, *args), fm.operating_points(f, *args)
+        assert b.mode == a.mode == 0 and np.isnan(b.current)
+    m = IRON["ipm"]
+    f = fm.flux_map_from_dq(m, positive_d=1.0)
+    for w, T in ((91.65544983549036, -0.36097325933501445), (183.31089967098072, -0.42966848820297054),
+                 (366.62179934196143, -0.5668789459381607)):  # fmt: skip
+        a, b = fw.operating_points(m, w, T), fm.operating_points(f, w, T)
+        assert b.mode == 1 and b.current == pytest.approx(a.current, abs=1e-9 * m.i_max)
+    m = fw.DQMachine(6, 0.06912353617929873, 0.00019823722878211845, 0.0006277999021527764, 0.05, 100, 300, 1e7, 1000)
+    f = fm.flux_map_from_dq(m, positive_d=1.0)
+    e = fm.envelope(f, 547.6967557988195)
+    assert e.mode == 3
+    a, b = fw.operating_points(m, 547.6967557988195, e.torque), fm.operating_points(f, 547.6967557988195, e.torque)
+    # at the MTPV point the current is ill-conditioned in the torque (its torque is stationary
+    # along the limit): the 1e-9 torque tolerance of both solvers allows ~1e-8 of i_max
+    assert b.feasible and b.current == pytest.approx(a.current, abs=1e-7 * m.i_max)

@@ -777,7 +777,6 @@ def _operating(m: FluxMapMachine, wm, T, L):
                 split_q[kk] = np.where(e[2] == 3, e[1], np.nan)[inv_r[kk]]
         rr, d, q = _curve_root(m, wm[redo], w[redo], _take(co, redo), T[redo], s[redo], L[redo])
         cand.add(redo[rr], d, q, 2)
-        cand.add(redo, split_d, split_q, 2)  # the MTPV point itself: a request at the envelope's torque
         for d, q in _mtpv_side_roots(m, split_d, split_q, w[redo], _take(co, redo), T[redo], s[redo]):
             cand.add(redo, d, q, 2)
     k, d, q, mode = _verify_operating(m, cand, n, w, co, T, L, s)

@@ -548,7 +548,8 @@ def test_regressions_of_the_review():
     IndexError instead of returning mode 0; (2) with iron, requests within 1e-6 of the zero-current
     shaft torque -T_fe(0) (currents below a milliampere) raised or took 87 A: the Newton's step
     test had no floor, and the drag's rounding is ~1e-16 A; (3) a request at the MTPV envelope's
-    own torque was infeasible (the MTPV point was no candidate)."""
+    own torque was infeasible (the crossings either side of the MTPV point were Newton roots from
+    estimated starts, now bisected along the voltage limit)."""
     m = machine(0.6, 1.5, 0.2, 3)
     f = fm.flux_map_from_dq(m, positive_d=1.0)
     for args in ((4 * fw.base_speed(m), 9.0), (0.0, 1.0, 1e-3)):

@@ -71,7 +71,9 @@ from .field_weakening import (
 )  # fmt: skip
 from .symbolic import numpy_function
 
-__all__ = ["FluxMapMachine", "flux_map_from_dq", "envelope", "operating_points", "voltage_curve", "mtpa_locus"]
+__all__ = [
+    "FluxMapMachine", "flux_map_from_dq", "envelope", "operating_points", "base_speed", "voltage_curve", "mtpa_locus", "torque_curve",
+]
 
 N_SIDE = 91  # rays per side (i_q >= 0, i_q <= 0): 1 degree apart over 90 degrees, 2 over 180
 N_RADIUS = 121  # radii of the polar samples, 0 to the table's reach

@@ -76,6 +76,7 @@ __all__ = [
     "torque_from_flux",
     "voltage_from_flux",
     "drag_from_flux",
+    "IRON_FIELDS",
 ]
 
 N_CIRCLE = 32  # samples of a derivative along the current circle (its roots: at most 4 without iron)
@@ -86,6 +87,8 @@ MAX_ITER = 80  # polish steps (Newton, or bisection when Newton leaves the brack
 V_TOL = 1e-10  # relative |v|^2 accepted on the voltage limit
 I_TOL = 1e-10  # relative |i|^2 accepted on the current limit
 TWO_PI = 2 * np.pi
+# the fields of a machine's iron loss (eq 3.92), shared by DQMachine and flux_map.FluxMapMachine
+IRON_FIELDS = ("mass_teeth", "mass_yoke", "B_teeth", "B_yoke", "magnetizing_fraction", "k_h", "alpha", "k_e", "k_a")
 
 
 @dataclass(frozen=True)

@@ -66,13 +66,13 @@ import numpy as np
 from scipy.interpolate import RectBivariateSpline
 
 from .field_weakening import (
-    DQMachine, Envelope, OperatingPoints, _iron_coefficients, _polish, drag_from_flux, torque_from_flux,
+    IRON_FIELDS, DQMachine, Envelope, OperatingPoints, _iron_coefficients, _polish, drag_from_flux, torque_from_flux,
     voltage_from_flux,
 )  # fmt: skip
 from .symbolic import numpy_function
 
 __all__ = [
-    "FluxMapMachine", "flux_map_from_dq", "envelope", "operating_points", "base_speed", "voltage_curve", "mtpa_locus", "torque_curve",
+    "FluxMapMachine", "flux_map_machine", "flux_map_from_dq", "envelope", "operating_points", "base_speed", "voltage_curve", "mtpa_locus", "torque_curve",
 ]
 
 N_SIDE = 91  # rays per side (i_q >= 0, i_q <= 0): 1 degree apart over 90 degrees, 2 over 180
@@ -80,6 +80,8 @@ N_RADIUS = 121  # radii of the polar samples, 0 to the table's reach
 V_TOL = 1e-10  # relative |v|^2 accepted on the voltage limit (as field_weakening)
 I_TOL = 1e-9  # relative current accepted on the current limit
 NEWTON_STEPS = 40
+PSI_LIMIT = 100.0  # Wb: far above any traction machine's phase flux linkage (a few Wb at megawatts)
+CURRENT_LIMIT = 1e6  # A peak
 EDGE = 4  # a candidate on the tables' edge ray (the optimum the tables allow, no stationarity)
 TWO_PI = 2 * np.pi
 
@@ -121,11 +123,16 @@ class FluxMapMachine:
                 raise ValueError(f"flux map: {name} has {ax.size} points; at least 4 needed (bicubic splines)")
             if not (np.all(np.isfinite(ax)) and np.all(np.diff(ax) > 0)):
                 raise ValueError(f"flux map: {name} must be finite and strictly increasing")
+            if np.max(np.abs(ax)) > CURRENT_LIMIT:
+                raise ValueError(f"flux map: {name} reaches {np.max(np.abs(ax)):.3g} A; allowed up to {CURRENT_LIMIT:g} A (peak)")
         for name, t in (("psi_d", psi_d), ("psi_q", psi_q)):
             if t.shape != (i_d.size, i_q.size):
                 raise ValueError(f"flux map: {name} has shape {t.shape}; allowed (len(i_d), len(i_q)) = ({i_d.size}, {i_q.size})")
             if not np.all(np.isfinite(t)):
                 raise ValueError(f"flux map: {name} holds {int(np.sum(~np.isfinite(t)))} non-finite values")
+            if np.max(np.abs(t)) > PSI_LIMIT:
+                raise ValueError(f"flux map: {name} reaches {np.max(np.abs(t)):.3g} Wb; allowed up to {PSI_LIMIT:g} Wb "
+                                 "(a phase's flux linkage; tables in Wb, peak)")  # fmt: skip
         for name in ("pole_pairs", "V_max", "i_max", "current_density_max", "speed_max"):
             v = float(getattr(self, name))
             if not (np.isfinite(v) and v > 0):
@@ -251,6 +258,21 @@ class _Samples:
         return self.a + w * (self.b + w * self.c)
 
 
+def flux_map_machine(tables: dict, machine, extra_inductance: float = 0.0, source: str = "") -> FluxMapMachine:
+    """The flux-map machine of ``tables`` ({i_d, i_q, psi_d, psi_q}) with the resistance, limits
+    and iron of ``machine`` (any object with those fields, a :class:`DQMachine` or a namespace),
+    ``extra_inductance`` [H] added on both axes as a linear term (the end winding a 2D field
+    solution has not)."""
+    D, Q = np.meshgrid(tables["i_d"], tables["i_q"], indexing="ij")
+    return FluxMapMachine(
+        pole_pairs=machine.pole_pairs, R_s=machine.R_s, V_max=machine.V_max, i_max=machine.i_max,
+        current_density_max=machine.current_density_max, speed_max=machine.speed_max, i_d=tables["i_d"], i_q=tables["i_q"],
+        psi_d=np.asarray(tables["psi_d"], float) + extra_inductance * D,
+        psi_q=np.asarray(tables["psi_q"], float) + extra_inductance * Q, source=source,
+        **{k: getattr(machine, k) for k in IRON_FIELDS},
+    )  # fmt: skip
+
+
 def flux_map_from_dq(m: DQMachine, n_d: int = 25, n_q: int = 49, reach: float = 1.0, positive_d: float = 0.0,
                      source: str = "") -> FluxMapMachine:
     """The tables of a linear dq machine (psi_d = psi_m + L_d i_d, psi_q = L_q i_q) on a grid
@@ -259,12 +281,8 @@ def flux_map_from_dq(m: DQMachine, n_d: int = 25, n_q: int = 49, reach: float = 
     i_d = np.linspace(-reach * m.i_max, positive_d * m.i_max, n_d)
     i_q = np.linspace(-reach * m.i_max, reach * m.i_max, n_q)
     D, Q = np.meshgrid(i_d, i_q, indexing="ij")
-    iron = {k: getattr(m, k) for k in ("mass_teeth", "mass_yoke", "B_teeth", "B_yoke", "magnetizing_fraction", "k_h", "alpha", "k_e", "k_a")}
-    return FluxMapMachine(
-        pole_pairs=m.pole_pairs, R_s=m.R_s, V_max=m.V_max, i_max=m.i_max, current_density_max=m.current_density_max,
-        speed_max=m.speed_max, i_d=i_d, i_q=i_q, psi_d=m.psi_m + m.L_d * D, psi_q=m.L_q * Q,
-        source=source or "linear dq model", **iron,
-    )  # fmt: skip
+    tables = {"i_d": i_d, "i_q": i_q, "psi_d": m.psi_m + m.L_d * D, "psi_q": m.L_q * Q}
+    return flux_map_machine(tables, m, source=source or "linear dq model")
 
 
 # --------------------------------------------------------------------------- the local model

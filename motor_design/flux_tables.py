@@ -41,7 +41,8 @@ def read_flux_tables(path, fmt: str = "auto", axes: str = "auto") -> dict:
     tables [Wb] in the PM axes (magnet on +d), amplitude-invariant peak values."""
     path = Path(path)
     if not path.is_file():
-        raise SpecError(f"machine.flux_map.file = {str(path)!r}: no such file")
+        what = "not a file" if path.exists() else "no such file"
+        raise SpecError(f"machine.flux_map.file = {str(path)!r}: {what} (a relative path is relative to the spec's folder)")
     if path.stat().st_size > MAX_BYTES:
         raise SpecError(f"machine.flux_map.file = {path.name!r}: {path.stat().st_size / 1e6:.0f} MB; allowed up to {MAX_BYTES / 1e6:.0f} MB")
     if fmt == "auto":

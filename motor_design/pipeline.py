@@ -16,7 +16,7 @@ named stage), adds the report data (:mod:`motor_design.analysis`) and returns on
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from types import MappingProxyType
+from types import MappingProxyType, SimpleNamespace
 from typing import Callable, Mapping
 
 import numpy as np
@@ -27,8 +27,8 @@ from thermal.ratings import DemagCheck, demagnetization_check
 from thermal.stage import ThermalResult, run_thermal
 
 from . import analysis
-from .field_weakening import DQMachine, envelope
-from .flux_map import FluxMapMachine
+from .field_weakening import IRON_FIELDS, DQMachine, base_speed, envelope
+from .flux_map import FluxMapMachine, flux_map_machine
 from .geometry import MachineMesh, build_meshes, cross_section
 from .materials import STEELS
 from .operating_maps import build_maps
@@ -257,14 +257,12 @@ def dq_machine_from_params(spec: MachineSpec) -> DQMachine | FluxMapMachine:
         )  # fmt: skip
     if p.flux_map is not None:
         t, L_ew = p.flux_map.tables, p.flux_map.end_winding_inductance
-        D, Q = np.meshgrid(t["i_d"], t["i_q"], indexing="ij")
         source = t["source"] + (f", end winding {1e6 * L_ew:g} uH added" if L_ew else "")
+        given = SimpleNamespace(pole_pairs=p.pole_pairs, R_s=p.R_s, V_max=sup.phase_voltage_peak, i_max=np.sqrt(2) * p.current_rms_peak_A,
+                                current_density_max=p.current_density_peak, speed_max=p.speed_max,
+                                **{**{k: getattr(DQMachine, k) for k in IRON_FIELDS}, **iron})  # fmt: skip
         try:
-            return FluxMapMachine(
-                pole_pairs=p.pole_pairs, R_s=p.R_s, V_max=sup.phase_voltage_peak, i_max=np.sqrt(2) * p.current_rms_peak_A,
-                current_density_max=p.current_density_peak, speed_max=p.speed_max, i_d=t["i_d"], i_q=t["i_q"],
-                psi_d=t["psi_d"] + L_ew * D, psi_q=t["psi_q"] + L_ew * Q, source=source, **iron,
-            )  # fmt: skip
+            return flux_map_machine(t, given, L_ew, source)
         except ValueError as e:  # tables that do not cover the current limit, a magnet not on +d
             raise DesignError(f"machine.flux_map: {e}") from None
     k = p.inductance_scale
@@ -471,27 +469,17 @@ def fem_flux_map_machine(flux_maps: dict, m: DQMachine, end_winding: float, sour
     """The flux-map machine of a field solution's flux-linkage maps (``FEMResult.maps``): the
     tables plus the end winding's linear inductance, which a 2D field has not; resistance,
     limits and iron data those of the dq machine ``m``."""
-    D, Q = np.meshgrid(flux_maps["i_d"], flux_maps["i_q"], indexing="ij")
-    iron = {k: getattr(m, k) for k in ("mass_teeth", "mass_yoke", "B_teeth", "B_yoke", "magnetizing_fraction", "k_h", "alpha", "k_e", "k_a")}
-    return FluxMapMachine(
-        pole_pairs=m.pole_pairs, R_s=m.R_s, V_max=m.V_max, i_max=m.i_max, current_density_max=m.current_density_max,
-        speed_max=m.speed_max, i_d=flux_maps["i_d"], i_q=flux_maps["i_q"], psi_d=flux_maps["psi_d"] + end_winding * D,
-        psi_q=flux_maps["psi_q"] + end_winding * Q, source=source, **iron,
-    )  # fmt: skip
+    return flux_map_machine(flux_maps, m, end_winding, source)
 
 
-def _base_speed_of(mp: OperatingMaps) -> float:
-    """The first grid speed at which the peak envelope leaves MTPA (rad/s; the last speed if never)."""
-    mode = mp.envelope["mode"][mp.envelope_row(mp.current_density_peak)]
-    out = np.flatnonzero(mode != 1)
-    return float(mp.envelope_speed[out[0]] if out.size else mp.envelope_speed[-1])
-
-
-def compare_maps(fem: OperatingMaps, analytic: OperatingMaps) -> dict:
+def compare_maps(fem: OperatingMaps, analytic: OperatingMaps, fem_machine: FluxMapMachine, machine: DQMachine) -> dict:
     """The operating maps of the field solution against the analytic ones: envelope torques and
-    powers, the base speed, and the efficiency where both are feasible."""
+    powers, the base speed at i_max (each model's own, to 1e-9), and the efficiency where both
+    are feasible."""
+    from . import flux_map
     from .fem.study import compared
 
+    base = {"fem": flux_map.base_speed(fem_machine), "analytic": base_speed(machine)}
     out = {}
     for name, mp in (("fem", fem), ("analytic", analytic)):
         kp, kc = mp.envelope_row(mp.current_density_peak), mp.envelope_row(mp.current_density_continuous)
@@ -499,7 +487,7 @@ def compare_maps(fem: OperatingMaps, analytic: OperatingMaps) -> dict:
         out[name] = {
             "peak_torque": float(np.nanmax(e["torque_max"][kp])), "peak_generating_torque": float(np.nanmin(e["torque_min"][kp])),
             "peak_power": float(np.nanmax(e["power_max"][kp])), "torque_at_max_speed": float(np.nan_to_num(e["torque_max"][kp][-1])),
-            "continuous_current_torque": float(np.nanmax(e["torque_max"][kc])), "base_speed": _base_speed_of(mp),
+            "continuous_current_torque": float(np.nanmax(e["torque_max"][kc])), "base_speed": base[name],
             "max_efficiency": float(np.nanmax(mp.grid["efficiency"])),
             "feasible_fraction": float(np.mean(mp.feasible)),
         }  # fmt: skip
@@ -569,7 +557,7 @@ def fem_stage(spec: Spec, win: WindingStage, progress: Callable[[str], None] = _
         fmaps = _maps_of(spec, fm, attrs, win)
     except (ValueError, RuntimeError) as exc:
         raise DesignError(f"fem.operating_maps: {exc}") from exc
-    return FemStage(res, cmp, seed, fm, fmaps, compare_maps(fmaps, maps.maps), maps.maps)
+    return FemStage(res, cmp, seed, fm, fmaps, compare_maps(fmaps, maps.maps, fm, mach.machine), maps.maps)
 
 
 def _design_stages(spec: Spec, progress, fem: bool = False):

@@ -312,6 +312,11 @@ def test_design_motor_fem_writes_the_comparison(tmp_path, seed_spec_text):
     p = int(fm.machine["pole_pairs"])
     t_q_axis = 1.5 * p * fm.flux_map["psi_d"][-1, k] * fm.flux_map["i_q"][k]
     assert t_q_axis * (1 - 1e-9) <= ops["peak_torque"]["fem"] < ops["peak_torque"]["analytic"]
+    # the base speeds lie where each map's peak envelope leaves MTPA on its own speed grid
+    for name, mm in (("fem", fm), ("analytic", lin)):
+        kp = int(np.argmin(np.abs(mm.current_density - mm.current_density_peak)))
+        first = int(np.flatnonzero(mm.envelope["mode"][kp] != 1)[0])
+        assert mm.envelope_speed[first - 1] <= ops["base_speed"][name] <= mm.envelope_speed[first], name
     assert "Operating maps from the field solution" in report
 
 

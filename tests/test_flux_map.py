@@ -117,33 +117,37 @@ K_SAT = 0.35  # inductances down by 35 % at i_max
 C_CROSS = 0.3 * PSI_A / I_MAX**2  # psi_d down by 15 % of the magnet's at i_q = i_max
 
 
-def coenergy_flux(i_d, i_q):
+def coenergy_flux(i_d, i_q, k_sat=K_SAT, c_cross=C_CROSS, L_d=L_D, L_q=L_Q):
     """psi = grad W of the co-energy W = psi_a i_d + P/2 - k P^2 / (4 P0) - c i_d i_q^2 / 2,
     P = L_d i_d^2 + L_q i_q^2, P0 = (L_d + L_q) i_max^2 / 2: saturating, cross-coupled,
     reciprocal."""
-    P_ = L_D * i_d**2 + L_Q * i_q**2
-    P0 = 0.5 * (L_D + L_Q) * I_MAX**2
-    psi_d = PSI_A + L_D * i_d * (1 - K_SAT * P_ / P0) - 0.5 * C_CROSS * i_q**2
-    psi_q = L_Q * i_q * (1 - K_SAT * P_ / P0) - C_CROSS * i_d * i_q
+    P_ = L_d * i_d**2 + L_q * i_q**2
+    P0 = 0.5 * (L_d + L_q) * I_MAX**2
+    psi_d = PSI_A + L_d * i_d * (1 - k_sat * P_ / P0) - 0.5 * c_cross * i_q**2
+    psi_q = L_q * i_q * (1 - k_sat * P_ / P0) - c_cross * i_d * i_q
     return psi_d, psi_q
+
+
+def saturated_machine(R=R_S, n_table=(31, 61), n_grid=401, source="co-energy test model", **flux):
+    """The co-energy machine's tables (``flux``: coenergy_flux's parameters) and the brute force:
+    its torque and voltage coefficients on a grid of the half disc |i| <= i_max, i_d <= 0,
+    evaluated on the machine's own tables."""
+    i_d, i_q = np.linspace(-I_MAX, 0.0, n_table[0]), np.linspace(-I_MAX, I_MAX, n_table[1])
+    D, Q = np.meshgrid(i_d, i_q, indexing="ij")
+    f = fm.FluxMapMachine(P, R, V_MAX, I_MAX, 10e6, 1000.0, i_d, i_q, *coenergy_flux(D, Q, **flux), source=source)
+    gd, gq = np.meshgrid(np.linspace(-I_MAX, 0.0, n_grid), np.linspace(-I_MAX, I_MAX, 2 * n_grid - 1), indexing="ij")
+    keep = np.hypot(gd, gq) <= I_MAX
+    gd, gq = gd[keep], gq[keep]
+    pd, pq = f.flux(gd, gq)
+    v0 = fw.voltage_from_flux(R, 0.0, pd, pq, gd, gq)
+    v1 = fw.voltage_from_flux(R, 1.0, pd, pq, gd, gq)
+    return f, {"i": np.hypot(gd, gq), "T": fw.torque_from_flux(P, pd, pq, gd, gq), "v0": v0,
+               "v1": (v1[0] - v0[0], v1[1] - v0[1])}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def saturated():
-    i_d = np.linspace(-I_MAX, 0.0, 31)
-    i_q = np.linspace(-I_MAX, I_MAX, 61)
-    D, Q = np.meshgrid(i_d, i_q, indexing="ij")
-    pd, pq = coenergy_flux(D, Q)
-    f = fm.FluxMapMachine(P, R_S, V_MAX, I_MAX, 10e6, 1000.0, i_d, i_q, pd, pq, source="co-energy test model")
-    # the brute force: a grid of the half disc |i| <= i_max, i_d <= 0, on the machine's own tables
-    gd, gq = np.meshgrid(np.linspace(-I_MAX, 0.0, 401), np.linspace(-I_MAX, I_MAX, 801), indexing="ij")
-    keep = np.hypot(gd, gq) <= I_MAX
-    gd, gq = gd[keep], gq[keep]
-    pd, pq = f.flux(gd, gq)
-    T = fw.torque_from_flux(P, pd, pq, gd, gq)
-    v0 = fw.voltage_from_flux(R_S, 0.0, pd, pq, gd, gq)
-    v1 = fw.voltage_from_flux(R_S, 1.0, pd, pq, gd, gq)
-    return f, {"i": np.hypot(gd, gq), "T": T, "v0": v0, "v1": (v1[0] - v0[0], v1[1] - v0[1])}
+    return saturated_machine()
 
 
 def _feasible(grid, w, I):
@@ -163,6 +167,17 @@ def _grid_bound(grid, w, I, T_req):
     if not (high.any() and low.any()):
         return np.inf
     return max(np.min(grid["i"][high]), np.min(grid["i"][low]))
+
+
+def check_points_against_grid(grid, W, T, op):
+    """Each feasible point has no more current than the grid's bound (1e-9: rounding); an
+    infeasible one has no pair of grid points around its request."""
+    for (k, j), w in np.ndenumerate(W):
+        bound = _grid_bound(grid, w, I_MAX, T[k, j])
+        if op.feasible[k, j]:
+            assert op.current[k, j] <= min(bound, I_MAX) * (1 + 1e-9), (w, T[k, j], op.current[k, j], bound)
+        else:
+            assert bound == np.inf, (w, T[k, j])
 
 
 def test_the_tables_are_reciprocal(saturated):
@@ -228,12 +243,7 @@ def test_saturated_minimum_current_against_a_brute_force_search(saturated):
     np.testing.assert_allclose(t[op.feasible], T[op.feasible], rtol=0, atol=1e-8 * top)
     vd, vq = fw.voltage_from_flux(R_S, P * W, pd, pq, op.i_d, op.i_q)
     assert np.all((vd**2 + vq**2)[op.feasible] <= V_MAX**2 * (1 + 1e-9))
-    for (k, j), w in np.ndenumerate(W):
-        bound = _grid_bound(grid, w, I_MAX, T[k, j])
-        if op.feasible[k, j]:
-            assert op.current[k, j] <= min(bound, I_MAX) * (1 + 1e-9), (w, T[k, j], op.current[k, j], bound)
-        else:
-            assert bound == np.inf, (w, T[k, j])
+    check_points_against_grid(grid, W, T, op)
 
 
 def test_an_optimum_on_the_tables_edge(saturated):
@@ -302,12 +312,26 @@ def _table(**kw):
         (dict(psi_d=np.full((7, 9), -0.05)), "psi_d at zero current"),
         (dict(V_max=float("inf")), "V_max = inf"),
         (dict(R_s=-1.0), "R_s = -1.0"),
+        (dict(psi_d=np.full((7, 9), 3e4)), "psi_d reaches 3e+04 Wb"),
+        (dict(i_d=np.linspace(-3e6, 0, 7)), "i_d reaches 3e+06 A"),
     ],
 )
 def test_bad_tables_are_refused_in_one_line(kw, message):
     with pytest.raises(ValueError, match=None) as exc:
         _table(**kw)
     assert message in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_both_machines_have_the_iron_fields():
+    """IRON_FIELDS names every iron field of DQMachine and FluxMapMachine (the constructors that
+    copy a machine's iron from one to the other use it)."""
+    import dataclasses
+
+    def iron(cls):
+        names = {f.name for f in dataclasses.fields(cls)}
+        return {n for n in names if n in fw.IRON_FIELDS or n.startswith(("mass_", "B_", "k_"))} | {"alpha", "magnetizing_fraction"}
+
+    assert iron(fw.DQMachine) == iron(fm.FluxMapMachine) == set(fw.IRON_FIELDS)
 
 
 def test_currents_beyond_the_tables_are_refused():
@@ -478,32 +502,6 @@ def test_the_last_speeds_a_current_reaches(name):
         check_against_reference(m, f, speed, rows=np.array([frac]))
 
 
-def _random_saturated(k_sat, c_cross, saliency, r_ratio, n_grid=201):
-    """A co-energy machine like the fixture's with the given saturation, cross-coupling,
-    saliency and resistive drop, and a brute-force grid of its half disc."""
-    L_d = L_D
-    L_q = saliency * L_d
-    P0 = 0.5 * (L_d + L_q) * I_MAX**2
-    c = c_cross * PSI_A / I_MAX**2
-
-    def flux(i_d, i_q):
-        P_ = L_d * i_d**2 + L_q * i_q**2
-        return (PSI_A + L_d * i_d * (1 - k_sat * P_ / P0) - 0.5 * c * i_q**2, L_q * i_q * (1 - k_sat * P_ / P0) - c * i_d * i_q)
-
-    i_d, i_q = np.linspace(-I_MAX, 0.0, 21), np.linspace(-I_MAX, I_MAX, 41)
-    D, Q = np.meshgrid(i_d, i_q, indexing="ij")
-    R = r_ratio * V_MAX / I_MAX
-    f = fm.FluxMapMachine(P, R, V_MAX, I_MAX, 10e6, 1000.0, i_d, i_q, *flux(D, Q))
-    gd, gq = np.meshgrid(np.linspace(-I_MAX, 0.0, n_grid), np.linspace(-I_MAX, I_MAX, 2 * n_grid - 1), indexing="ij")
-    keep = np.hypot(gd, gq) <= I_MAX
-    gd, gq = gd[keep], gq[keep]
-    pd, pq = f.flux(gd, gq)
-    v0 = fw.voltage_from_flux(R, 0.0, pd, pq, gd, gq)
-    v1 = fw.voltage_from_flux(R, 1.0, pd, pq, gd, gq)
-    return f, {"i": np.hypot(gd, gq), "T": fw.torque_from_flux(P, pd, pq, gd, gq), "v0": v0,
-               "v1": (v1[0] - v0[0], v1[1] - v0[1])}  # fmt: skip
-
-
 @settings(max_examples=8, deadline=None, phases=(Phase.explicit, Phase.reuse, Phase.generate))
 @given(k_sat=st.floats(0.0, 0.5), c_cross=st.floats(0.0, 0.4), saliency=st.floats(1.0, 3.0),
        r_ratio=st.one_of(st.just(0.0), st.floats(0.0, 0.3)), phase=st.floats(0.0, 1.0))  # fmt: skip
@@ -512,7 +510,8 @@ def test_random_saturated_machines_against_brute_force(k_sat, c_cross, saliency,
     resistive drop: the envelope at least the grid's best, the minimum current at most any grid
     point's that reaches the request, infeasible only where no grid point reaches it (the
     one-sided bounds of the fixed saturated machine's tests, no tolerance but rounding)."""
-    f, grid = _random_saturated(k_sat, c_cross, saliency, r_ratio)
+    f, grid = saturated_machine(R=r_ratio * V_MAX / I_MAX, n_table=(21, 41), n_grid=201, k_sat=k_sat,
+                                c_cross=c_cross * PSI_A / I_MAX**2, L_q=saliency * L_D)  # fmt: skip
     w_b = fm.base_speed(f)
     speed = np.r_[0.0, (np.arange(1, 7) - phase) / 6 * 6 * max(w_b, 10.0)]
     for sign in (1, -1):
@@ -524,12 +523,7 @@ def test_random_saturated_machines_against_brute_force(k_sat, c_cross, saliency,
     top = float(np.max(np.abs(fm.envelope(f, speed).torque)))
     W, T = np.meshgrid(speed, np.linspace(-1.0, 1.0, 9) * top, indexing="ij")
     op = fm.operating_points(f, W, T)
-    for (k, j), w in np.ndenumerate(W):
-        bound = _grid_bound(grid, w, I_MAX, T[k, j])
-        if op.feasible[k, j]:
-            assert op.current[k, j] <= min(bound, I_MAX) * (1 + 1e-9), (w, T[k, j], op.current[k, j], bound)
-        else:
-            assert bound == np.inf, (w, T[k, j])
+    check_points_against_grid(grid, W, T, op)
 
 
 def test_regression_both_limits_of_one_sign():

@@ -439,6 +439,7 @@ def test_design_motor_on_a_machine_given_by_its_flux_map(tmp_path, capsys):
     mm = read_map_file(out / "maps.h5")
     assert mm.model == "flux_map" and "end winding 5 uH added" in mm.machine["flux_map_source"]
     np.testing.assert_allclose(mm.flux_map["psi_d"], Pd + 5e-6 * D, rtol=1e-12)
+    np.testing.assert_allclose(mm.flux_map["psi_q"], Pq + 5e-6 * Q, rtol=1e-12)
     assert (out / "fig_3_22_circle_diagram.png").stat().st_size > 10_000
     capsys.readouterr()
     for change, message in ((dict(L_d_uH=100.0), "with flux_map"), (dict(current_rms_peak_A=400.0), "does not cover the half disc")):
